@@ -1,0 +1,51 @@
+"""The air unit's parameters (prefix ``PDA_``): the one table every other form derives from."""
+
+from __future__ import annotations
+
+from panodock.params import ParamSpec as P
+from panodock.params import ParamTable
+
+AIR_COMPONENT_ID = 191  # MAV_COMP_ID_ONBOARD_COMPUTER
+
+AIR_PARAMS = ParamTable("air", "PDA_", [
+    P("PDA_R_SCAN", "float", 3.0, 0.5, 12.0, "m",
+      "Scan radius r_s around the pad: anyone inside it during pre-landing makes the vehicle retreat and hover."),
+    P("PDA_R_SEARCH", "float", 1.0, 0.1, 12.0, "m",
+      "Search radius r_l around the pad for an emergency landing spot (must not exceed PDA_R_SCAN)."),
+    P("PDA_R_DANGER", "float", 0.5, 0.1, 5.0, "m",
+      "Danger radius r_d: the landing spot keeps at least this distance from every person."),
+    P("PDA_ALPHA", "float", 1.0, 0.0, 4.0, "",
+      "Exponent alpha weighting people near the pad in the landing-spot objective (0 = all alike)."),
+    P("PDA_HOVER_TMO", "float", 15.0, 1.0, 600.0, "s",
+      "Hover timeout: after hovering this long with someone in the scan zone, land at the optimizer's spot."),
+    P("PDA_CLEAR_DWELL", "float", 1.0, 0.0, 60.0, "s",
+      "The scan zone must be clear this long (fresh feed throughout) before descending or resuming."),
+    P("PDA_TKO_ALT", "float", 2.5, 0.5, 100.0, "m", "Take-off height above the pad."),
+    P("PDA_PRELAND_ALT", "float", 1.0, 0.3, 20.0, "m",
+      "Pre-landing height above the pad: a height safe for the final landing."),
+    P("PDA_RETREAT_ALT", "float", 2.5, 0.5, 50.0, "m", "Height above the pad of the retreat hover point."),
+    P("PDA_RETREAT_N", "float", 0.0, -50.0, 50.0, "m", "Retreat hover point, north of the pad."),
+    P("PDA_RETREAT_E", "float", 0.0, -50.0, 50.0, "m", "Retreat hover point, east of the pad."),
+    P("PDA_WP_RADIUS", "float", 0.2, 0.05, 5.0, "m", "A waypoint counts as reached within this distance."),
+    P("PDA_DESC_SPEED", "float", 0.5, 0.1, 2.0, "m/s", "Offboard descent speed during the landing."),
+    P("PDA_FEED_TMO", "float", 0.5, 0.1, 5.0, "s",
+      "Pad feed timeout: persons data older than this makes the feed unknown (no descent)."),
+    P("PDA_SP_RATE", "float", 20.0, 10.0, 50.0, "Hz", "Offboard setpoint rate (PX4 needs at least 2 Hz)."),
+    P("PDA_BAT_LOW", "float", 0.20, 0.0, 0.9, "",
+      "Battery fraction at or below which hovering is not possible: land now (emergency spot if needed)."),
+    P("PDA_UNK_LOWBAT", "int32", 0, 0, 1, "",
+      "What to do when the feed is unknown and the battery is low.",
+      values=((0, "keep holding; PX4's battery failsafe acts"), (1, "land on the pad anyway"))),
+    P("PDA_PAD_SRC", "int32", 0, 0, 1, "", "Where the pad is in the local frame.",
+      values=((0, "the take-off point"), (1, "PDA_PAD_N/E/D"))),
+    P("PDA_PAD_N", "float", 0.0, -1000.0, 1000.0, "m", "Pad position north in local NED (PDA_PAD_SRC = 1)."),
+    P("PDA_PAD_E", "float", 0.0, -1000.0, 1000.0, "m", "Pad position east in local NED (PDA_PAD_SRC = 1)."),
+    P("PDA_PAD_D", "float", 0.0, -1000.0, 1000.0, "m", "Pad position down in local NED (PDA_PAD_SRC = 1)."),
+    P("PDA_PAD_ID", "int32", 1, 0, 255, "", "Id of the pad whose feed this vehicle uses (0 = any)."),
+    P("PDA_PAD_SIGNED", "int32", 1, 0, 1, "", "Require MAVLink 2 signing on the pad link.",
+      values=((0, "accept unsigned (testing only)"), (1, "signed only"))),
+    P("PDA_OFFB_RETRY", "int32", 5, 0, 50, "", "Times to retry a refused OFFBOARD request before aborting."),
+    P("PDA_OFFB_BACKOFF", "float", 1.0, 0.1, 30.0, "s", "First wait before retrying OFFBOARD (doubles each time)."),
+    P("PDA_CMD_TMO", "float", 1.5, 0.2, 10.0, "s", "Time to wait for a COMMAND_ACK."),
+    P("PDA_SYSID", "int32", 1, 1, 255, "", "MAVLink system id of the vehicle (same as PX4's MAV_SYS_ID)."),
+])

@@ -1,0 +1,1 @@
+"""The ground unit: panoramic camera, person detector, distance, localization, tracking, broadcast."""

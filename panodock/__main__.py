@@ -1,0 +1,5 @@
+import sys
+
+from panodock.cli import main
+
+sys.exit(main())

@@ -1,0 +1,121 @@
+"""Clocks that every loop in PanoDock reads time from and sleeps on.
+
+``RealClock`` is wall time (monotonic). ``LockstepClock`` is simulated time shared by the threads
+of one process: simulated time advances only when every registered participant is asleep, jumping
+straight to the earliest wake-up, so a closed loop runs as fast as the CPU allows and gives the same
+answers as in real time. A participant must never block on anything but the clock (poll sockets,
+then sleep on the clock).
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from typing import Protocol
+
+
+class Clock(Protocol):
+    def now(self) -> float:
+        """Seconds since an arbitrary origin."""
+
+    def sleep_until(self, t: float) -> None:
+        """Return once ``now() >= t``."""
+
+    def sleep(self, dt: float) -> None:
+        """Return once ``dt`` seconds have passed."""
+
+
+class RealClock:
+    """Monotonic wall-clock time."""
+
+    def now(self) -> float:
+        return time.monotonic()
+
+    def sleep_until(self, t: float) -> None:
+        remaining = t - time.monotonic()
+        if remaining > 0:
+            time.sleep(remaining)
+
+    def sleep(self, dt: float) -> None:
+        if dt > 0:
+            time.sleep(dt)
+
+    def register(self) -> None:  # same surface as LockstepClock
+        return None
+
+    def unregister(self) -> None:
+        return None
+
+
+class LockstepClock:
+    """Simulated time that advances when all registered threads are asleep.
+
+    Threads call :meth:`register` before their loop and :meth:`unregister` when they leave it.
+    A thread that is not registered may read :meth:`now` but must not sleep on the clock.
+    ``max_time`` bounds a run: sleeping past it raises :class:`SimulationTimeout`.
+    """
+
+    def __init__(self, start: float = 0.0, *, max_time: float | None = None) -> None:
+        self._now = float(start)
+        self._cond = threading.Condition()
+        self._participants: set[int] = set()
+        self._wake_at: dict[int, float] = {}
+        self._max_time = max_time
+        self._stopped = False
+
+    def now(self) -> float:
+        return self._now
+
+    def register(self) -> None:
+        with self._cond:
+            self._participants.add(threading.get_ident())
+
+    def unregister(self) -> None:
+        with self._cond:
+            ident = threading.get_ident()
+            self._participants.discard(ident)
+            self._wake_at.pop(ident, None)
+            self._advance_if_all_asleep()
+
+    def stop(self) -> None:
+        """Release every sleeper (they return at once) so that their threads can exit."""
+        with self._cond:
+            self._stopped = True
+            self._cond.notify_all()
+
+    @property
+    def stopped(self) -> bool:
+        return self._stopped
+
+    def sleep(self, dt: float) -> None:
+        self.sleep_until(self._now + max(dt, 0.0))
+
+    def sleep_until(self, t: float) -> None:
+        ident = threading.get_ident()
+        with self._cond:
+            if ident not in self._participants:
+                raise RuntimeError("thread sleeps on a LockstepClock without register()")
+            if self._stopped or t <= self._now:
+                return
+            self._wake_at[ident] = t
+            self._advance_if_all_asleep()
+            while not self._stopped and self._now < t:
+                self._cond.wait(timeout=1.0)
+            self._wake_at.pop(ident, None)
+
+    def _advance_if_all_asleep(self) -> None:
+        if not self._participants or len(self._wake_at) < len(self._participants):
+            return
+        if not self._participants.issubset(self._wake_at):
+            return
+        earliest = min(self._wake_at[i] for i in self._participants)
+        if earliest > self._now:
+            if self._max_time is not None and earliest > self._max_time:
+                self._stopped = True
+            else:
+                self._now = earliest
+        self._cond.notify_all()
+
+
+class SimulationTimeout(RuntimeError):
+    """A lockstep run reached its ``max_time``."""

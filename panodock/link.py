@@ -1,0 +1,224 @@
+"""MAVLink connections from URLs, with signing, counters for what was dropped, and heartbeats.
+
+URLs: ``udpin:HOST:PORT`` (listen; reply to the last sender), ``udpout:HOST:PORT`` (send to),
+``tcp:HOST:PORT`` (connect), ``tcpin:HOST:PORT`` (listen), serial ``/dev/ttyX:BAUD`` or
+``serial:/dev/ttyX:BAUD``. Everything speaks MAVLink 2 with the PanoDock dialect.
+
+Input is never trusted: malformed bytes, wrong CRCs, unknown message ids and frames failing the
+signature check are dropped and counted in :class:`LinkStats`; nothing raises on bad input.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from panodock.clock import Clock, RealClock
+from panodock.dialect import mavlink, mavutil
+from panodock.signing import SigningConfig
+
+_EPOCH_2015 = 1420070400.0
+
+
+class LinkError(RuntimeError):
+    """A link could not be opened (bad URL, port in use, device missing)."""
+
+
+@dataclass
+class LinkStats:
+    received: int = 0
+    sent: int = 0
+    malformed: int = 0  # bad prefix, bad length, undecodable payload
+    bad_crc: int = 0
+    bad_signature: int = 0  # signed with another key, replayed or too old
+    unsigned_rejected: int = 0
+    unknown_id: int = 0
+
+    @property
+    def dropped(self) -> int:
+        return self.malformed + self.bad_crc + self.bad_signature + self.unsigned_rejected + self.unknown_id
+
+    def as_dict(self) -> dict[str, int]:
+        return {**self.__dict__, "dropped": self.dropped}
+
+
+def _serial_parts(url: str) -> tuple[str, int] | None:
+    path = url[len("serial:"):] if url.startswith("serial:") else url
+    if not (path.startswith("/dev/") or path.upper().startswith("COM")):
+        return None
+    device, sep, baud = path.rpartition(":")
+    if not sep:
+        device, sep, baud = path.rpartition(",")
+    if not sep or not baud.isdigit():
+        raise LinkError(f"serial URL {url!r} needs a baud rate, e.g. /dev/ttyUSB0:57600")
+    return device, int(baud)
+
+
+def _open(url: str, source_system: int, source_component: int):
+    serial = _serial_parts(url)
+    try:
+        if serial is not None:
+            device, baud = serial
+            return mavutil.mavlink_connection(device, baud=baud, source_system=source_system,
+                                              source_component=source_component)
+        if not url.startswith(("udpin:", "udpout:", "tcp:", "tcpin:")):
+            raise LinkError(f"unsupported MAVLink URL {url!r} (use udpin:, udpout:, tcp:, tcpin: or /dev/...:baud)")
+        return mavutil.mavlink_connection(url, source_system=source_system,
+                                          source_component=source_component, retries=0,
+                                          autoreconnect=False)
+    except LinkError:
+        raise
+    except Exception as exc:  # pymavlink raises OSError, SerialException, ValueError...
+        raise LinkError(f"cannot open {url}: {exc}") from exc
+
+
+class MavLink:
+    """One MAVLink 2 connection speaking the PanoDock dialect.
+
+    ``poll()`` returns the good messages that arrived since the last call, never blocking;
+    ``send()`` packs and sends one message, signed when the link signs.
+    """
+
+    def __init__(self, url: str, *, source_system: int, source_component: int,
+                 signing: SigningConfig | None = None) -> None:
+        if not (1 <= source_system <= 255 and 0 <= source_component <= 255):
+            raise ValueError(f"bad MAVLink ids sysid={source_system} compid={source_component}")
+        self.url = url
+        self.stats = LinkStats()
+        self._lock = threading.Lock()
+        self._conn = _open(url, source_system, source_component)
+        self._conn.mav.robust_parsing = True
+        self.signing = signing
+        if signing is not None:
+            allowed = signing.allow_unsigned_ids
+            self._conn.setup_signing(signing.key, sign_outgoing=signing.sign_outgoing,
+                                     allow_unsigned_callback=lambda _mav, msg_id: msg_id in allowed,
+                                     link_id=signing.link_id)
+        self._seen_badsig = 0
+        self._closed = False
+
+    @property
+    def mav(self) -> mavlink.MAVLink:
+        return self._conn.mav
+
+    @property
+    def source_system(self) -> int:
+        return self._conn.mav.srcSystem
+
+    @property
+    def source_component(self) -> int:
+        return self._conn.mav.srcComponent
+
+    def send(self, msg) -> None:
+        """Send one message (a ``MAVLink_*_message``); a send error is counted, not raised."""
+        with self._lock:
+            if self._closed:
+                return
+            sig = self._conn.mav.signing
+            if sig.sign_outgoing:  # signing timestamps follow wall time, not a counter
+                sig.timestamp = max(sig.timestamp, int((time.time() - _EPOCH_2015) * 100_000))
+            try:
+                self._conn.mav.send(msg)
+                self.stats.sent += 1
+            except OSError:
+                pass  # nobody listening yet (udpin before the first packet), network down
+
+    def poll(self, max_messages: int = 2000) -> list:
+        """Good messages received since the last call (bad ones counted and dropped)."""
+        out = []
+        with self._lock:
+            if self._closed:
+                return out
+            for _ in range(max_messages):
+                try:
+                    msg = self._conn.recv_msg()
+                except (OSError, mavlink.MAVError, ValueError, IndexError):
+                    self.stats.malformed += 1
+                    continue
+                if msg is None:
+                    break
+                kind = msg.get_type()
+                if kind == "BAD_DATA":
+                    self._count_bad(str(getattr(msg, "reason", "")))
+                elif kind.startswith("UNKNOWN"):
+                    self.stats.unknown_id += 1
+                else:
+                    self.stats.received += 1
+                    self._seen_badsig = self._conn.mav.signing.badsig_count
+                    out.append(msg)
+        return out
+
+    def _count_bad(self, reason: str) -> None:
+        if "signature" in reason:
+            # pymavlink counts badly signed frames in badsig_count; otherwise the frame was unsigned
+            badsig = self._conn.mav.signing.badsig_count
+            if badsig > self._seen_badsig:
+                self._seen_badsig = badsig
+                self.stats.bad_signature += 1
+            else:
+                self.stats.unsigned_rejected += 1
+        elif "CRC" in reason:
+            self.stats.bad_crc += 1
+        else:
+            self.stats.malformed += 1
+
+    def close(self) -> None:
+        with self._lock:
+            if not self._closed:
+                self._closed = True
+                try:
+                    self._conn.close()
+                except OSError:
+                    pass
+
+    def __enter__(self) -> MavLink:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+class PeriodicSender:
+    """Calls ``send()`` every ``period_s`` on its own thread, on the given clock, until stopped."""
+
+    def __init__(self, send: Callable[[], None], period_s: float, *, clock: Clock | None = None,
+                 name: str = "periodic-sender") -> None:
+        self._send = send
+        self._period = period_s
+        self._clock = clock or RealClock()
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name=name, daemon=True)
+
+    def start(self) -> PeriodicSender:
+        self._thread.start()
+        return self
+
+    def _run(self) -> None:
+        self._clock.register()
+        try:
+            next_t = self._clock.now()
+            while not self._stop.is_set() and not getattr(self._clock, "stopped", False):
+                self._send()
+                next_t += self._period
+                self._clock.sleep_until(next_t)
+        finally:
+            self._clock.unregister()
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread.is_alive() and self._thread is not threading.current_thread():
+            self._thread.join(timeout=2.0)
+
+
+def heartbeat_sender(link: MavLink, *, mav_type: int, autopilot: int = mavlink.MAV_AUTOPILOT_INVALID,
+                     clock: Clock | None = None, period_s: float = 1.0,
+                     status: Callable[[], int] | None = None) -> PeriodicSender:
+    """A started 1 Hz HEARTBEAT sender for ``link`` (``status`` gives MAV_STATE, default ACTIVE)."""
+
+    def send() -> None:
+        state = status() if status else mavlink.MAV_STATE_ACTIVE
+        link.send(mavlink.MAVLink_heartbeat_message(mav_type, autopilot, 0, 0, state, 3))
+
+    return PeriodicSender(send, period_s, clock=clock, name=f"heartbeat-{link.url}").start()

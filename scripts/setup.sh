@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# Create .venv and install PanoDock with everything pinned (constraints.txt). Re-runs are quick:
+# nothing is reinstalled while pyproject.toml and constraints.txt are unchanged.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+PY="${PYTHON:-}"
+if [ -z "$PY" ]; then
+  for candidate in python3.11 python3.10 python3; do
+    if command -v "$candidate" >/dev/null 2>&1; then PY="$candidate"; break; fi
+  done
+fi
+[ -x .venv/bin/python ] || "$PY" -m venv .venv
+stamp=".venv/.panodock-$(cat pyproject.toml constraints.txt | sha256sum | cut -c1-16)"
+if [ ! -f "$stamp" ]; then
+  .venv/bin/python -m pip install --quiet --disable-pip-version-check -c constraints.txt -e ".[all]"
+  rm -f .venv/.panodock-*
+  touch "$stamp"
+fi
