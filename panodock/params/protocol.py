@@ -31,7 +31,7 @@ class ParamProtocol:
         table = self.store.table
         spec = table[name]
         wire = encode_value(self.store.get(name), spec.mav_type)
-        return mavlink.MAVLink_param_value_message(spec.name, wire, spec.mav_type, len(table),
+        return mavlink.MAVLink_param_value_message(spec.name.encode("ascii"), wire, spec.mav_type, len(table),
                                                    table.index(name))
 
     def handle(self, msg) -> list:

@@ -1,0 +1,157 @@
+"""PX4-style parameters: table rules, values, atomic files, and the MAVLink protocol with a real GCS."""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+
+import pytest
+
+from air.parameters import AIR_COMPONENT_ID, AIR_PARAMS
+from ground.parameters import GROUND_PARAMS
+from panodock.dialect import mavlink, mavutil
+from panodock.link import MavLink
+from panodock.params import ParamError, ParamSpec, ParamStore, ParamTable
+from panodock.params.protocol import ParamProtocol
+from panodock.params.server import ParamServer
+from panodock.params.wire import MAV_PARAM_TYPE_INT32, MAV_PARAM_TYPE_REAL32, decode_value, encode_value
+
+
+def test_tables_follow_px4_rules():
+    for table in (AIR_PARAMS, GROUND_PARAMS):
+        assert len(table) > 10
+        for spec in table:
+            assert len(spec.name) <= 16 and spec.name.startswith(table.prefix)
+            assert spec.description and spec.min <= spec.default <= spec.max
+
+
+def test_spec_refuses_long_names_and_bad_defaults():
+    with pytest.raises(ParamError, match="at most 16"):
+        ParamSpec("PDA_THIS_NAME_IS_TOO_LONG", "float", 0, 0, 1, "", "x")
+    with pytest.raises(ParamError, match="at most 16"):
+        ParamSpec("pda_lower", "float", 0, 0, 1, "", "x")
+    with pytest.raises(ParamError, match="outside"):
+        ParamSpec("PDA_X", "float", 5, 0, 1, "", "x")
+    with pytest.raises(ParamError, match="prefix"):
+        ParamTable("air", "PDA_", [ParamSpec("PDG_X", "float", 0, 0, 1, "", "x")])
+
+
+def test_values_are_validated_with_the_allowed_range():
+    store = ParamStore(AIR_PARAMS)
+    assert store.set("PDA_R_SCAN", "4.5", persist=False) == 4.5
+    with pytest.raises(ParamError, match=r"PDA_R_SCAN: 99 outside the allowed range \[0.5, 12\] m"):
+        store.set("PDA_R_SCAN", 99)
+    with pytest.raises(ParamError, match="not a finite number"):
+        store.set("PDA_R_SCAN", float("nan"))
+    with pytest.raises(ParamError, match="not an integer"):
+        store.set("PDA_OFFB_RETRY", 2.5)
+    with pytest.raises(ParamError, match=r"outside the allowed range \[0, 1\]"):
+        ParamStore(GROUND_PARAMS).set("PDG_SIGNING", 3)
+    gappy = ParamTable("t", "T_", [ParamSpec("T_MODE", "int32", 0, 0, 4, "", "m", values=((0, "a"), (4, "b")))])
+    with pytest.raises(ParamError, match=r"not one of 0 \(a\), 4 \(b\)"):
+        ParamStore(gappy).set("T_MODE", 2)
+    with pytest.raises(ParamError, match="unknown parameter"):
+        store.set("PDA_NOPE", 1)
+    assert store.get("PDA_R_SCAN") == 4.5  # refused sets changed nothing
+
+
+def test_int32_travels_bytewise_like_px4():
+    wire = encode_value(5, MAV_PARAM_TYPE_INT32)
+    assert wire != 5.0 and decode_value(wire, MAV_PARAM_TYPE_INT32) == 5
+    assert decode_value(encode_value(-7, MAV_PARAM_TYPE_INT32), MAV_PARAM_TYPE_INT32) == -7
+    assert decode_value(encode_value(0.25, MAV_PARAM_TYPE_REAL32), MAV_PARAM_TYPE_REAL32) == 0.25
+
+
+def test_file_is_written_atomically_and_survives_a_restart(tmp_path):
+    path = tmp_path / "air.json"
+    store, report = ParamStore.open(AIR_PARAMS, path)
+    assert report.problems == ()
+    store.set("PDA_ALPHA", 1.5)
+    assert [p.name for p in tmp_path.iterdir()] == ["air.json"]  # no temp file left behind
+    again, report = ParamStore.open(AIR_PARAMS, path)
+    assert again.get("PDA_ALPHA") == 1.5 and report.loaded == len(AIR_PARAMS)
+
+
+def test_corrupt_file_is_reported_by_path_kept_aside_and_defaults_used(tmp_path):
+    path = tmp_path / "air.json"
+    path.write_text('{"format": "panodock-params/1", "unit": "air", "params": {"PDA_ALPHA": 1.')
+    store, report = ParamStore.open(AIR_PARAMS, path)
+    assert str(path) in report.problems[0] and "using defaults" in report.problems[0]
+    assert store.get("PDA_ALPHA") == 1.0
+    assert report.moved_aside is not None and report.moved_aside.read_text().endswith("1.")
+    store.set("PDA_ALPHA", 2.0)  # the new file does not overwrite the corrupt one
+    assert report.moved_aside.exists()
+
+
+def test_out_of_range_value_in_file_keeps_default_and_is_reported(tmp_path):
+    path = tmp_path / "air.json"
+    path.write_text(json.dumps({"format": "panodock-params/1", "unit": "air",
+                                "params": {"PDA_R_SCAN": 100.0, "PDA_ALPHA": 2.0}}))
+    store, report = ParamStore.open(AIR_PARAMS, path)
+    assert store.get("PDA_R_SCAN") == 3.0 and store.get("PDA_ALPHA") == 2.0
+    assert len(report.problems) == 1 and "PDA_R_SCAN" in report.problems[0]
+
+
+def test_unreadable_file_is_reported(tmp_path):
+    path = tmp_path / "air.json"
+    path.mkdir()  # a directory where the file should be
+    store, report = ParamStore.open(AIR_PARAMS, path)
+    assert str(path) in report.problems[0]
+    assert store.get("PDA_R_SCAN") == 3.0
+
+
+def test_protocol_answers_only_its_component_and_refuses_nan():
+    proto = ParamProtocol(ParamStore(AIR_PARAMS), system_id=1, component_id=191)
+    other = mavlink.MAVLink_param_request_list_message(1, 42)
+    assert proto.handle(other) == []
+    everyone = proto.handle(mavlink.MAVLink_param_request_list_message(1, 0))
+    assert [m.param_index for m in everyone] == list(range(len(AIR_PARAMS)))
+    assert {m.param_count for m in everyone} == {len(AIR_PARAMS)}
+    nan_set = mavlink.MAVLink_param_set_message(1, 191, b"PDA_ALPHA", float("nan"), MAV_PARAM_TYPE_REAL32)
+    text, value = proto.handle(nan_set)
+    assert text.get_type() == "STATUSTEXT" and "finite" in str(text.text)
+    assert value.param_value == 1.0 and proto.refused == 1
+    by_index = proto.handle(mavlink.MAVLink_param_request_read_message(1, 191, b"", 2))
+    assert by_index[0].param_id == AIR_PARAMS.at(2).name
+
+
+def test_a_real_gcs_lists_and_sets_parameters_and_the_file_survives_a_restart(tmp_path, udp_port):
+    path = tmp_path / "air.json"
+
+    def serve():
+        store, _ = ParamStore.open(AIR_PARAMS, path)
+        link = MavLink(f"udpin:127.0.0.1:{udp_port}", source_system=1, source_component=AIR_COMPONENT_ID)
+        return ParamServer(link, store).start(), link
+
+    server, link = serve()
+    gcs = mavutil.mavlink_connection(f"udpout:127.0.0.1:{udp_port}", source_system=255, source_component=190)
+    try:
+        gcs.mav.heartbeat_send(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+        assert gcs.wait_heartbeat(timeout=3) is not None
+        gcs.target_system, gcs.target_component = 1, AIR_COMPONENT_ID
+        gcs.param_fetch_all()
+        deadline = time.monotonic() + 5
+        while len(gcs.params) < len(AIR_PARAMS) and time.monotonic() < deadline:
+            gcs.recv_match(type="PARAM_VALUE", blocking=True, timeout=0.2)
+        assert set(gcs.params) == {s.name for s in AIR_PARAMS}
+        assert math.isclose(gcs.params["PDA_R_SCAN"], 3.0)
+        assert decode_value(gcs.params["PDA_OFFB_RETRY"], MAV_PARAM_TYPE_INT32) == 5
+
+        def set_and_wait(name, value, ptype):
+            gcs.param_set_send(name, value, ptype)
+            return gcs.recv_match(type="PARAM_VALUE", blocking=True, timeout=2,
+                                  condition=f"PARAM_VALUE.param_id=='{name}'")
+
+        echo = set_and_wait("PDA_R_SCAN", 4.0, MAV_PARAM_TYPE_REAL32)
+        assert echo.param_value == 4.0
+        refused = set_and_wait("PDA_R_SCAN", 50.0, MAV_PARAM_TYPE_REAL32)
+        assert refused.param_value == 4.0  # old value echoed: refused
+        echo = set_and_wait("PDA_OFFB_RETRY", encode_value(9, MAV_PARAM_TYPE_INT32), MAV_PARAM_TYPE_INT32)
+        assert decode_value(echo.param_value, MAV_PARAM_TYPE_INT32) == 9
+    finally:
+        server.stop()
+        link.close()
+    restarted, _ = ParamStore.open(AIR_PARAMS, path)
+    assert restarted.get("PDA_R_SCAN") == 4.0 and restarted.get("PDA_OFFB_RETRY") == 9
+    gcs.close()
