@@ -60,6 +60,7 @@ SCENES = {
     "four people": ((-1.46, 0.66), (0.05, -0.29), (-0.82, 0.56), (0.66, 0.86)),
     "rim blocked, pocket inside": RING + ((2.5, 0.3),),
     "narrow gap on the rim": ((1.0, 0.505), (1.0, -0.505), (-0.3, 0.0), (-0.3, 1.2), (-0.3, -1.2)),
+    "two people at the same place": ((0.6, 0.2), (0.6, 0.2), (-1.0, 1.5)),
     "twelve people": tuple(
         (float(3 * math.sqrt(u) * math.cos(t)), float(3 * math.sqrt(u) * math.sin(t)))
         for u, t in np.random.default_rng(7).uniform([0.0, 0.0], [1.0, 2 * math.pi], (12, 2))
@@ -173,7 +174,8 @@ def test_person_at_pad_centre_gives_finite_result(alpha: float, d_floor: float, 
 
 def test_no_person_in_scan_zone_returns_centre() -> None:
     p = problem(((5.0, 0.0), (0.0, -3.01)), centre=(2.0, 1.0))
-    assert choose_landing_spot(p) == LandingSolution(True, (2.0, 1.0), 0.0, math.hypot(3.0, 1.0), "no person in scan zone", 0)
+    expected = LandingSolution(True, (2.0, 1.0), 0.0, math.hypot(3.0, 1.0), "no person in scan zone", 0)
+    assert choose_landing_spot(p) == expected
     empty = choose_landing_spot(problem(()))
     assert empty == LandingSolution(True, (0.0, 0.0), 0.0, None, "no person in scan zone", 0)
 
