@@ -1,0 +1,216 @@
+"""The air unit: PX4 vehicle interface + pad feed + mission FSM + setpoint streamer, wired.
+
+The FSM is pure; this shell feeds it snapshots at ``TICK_HZ``, streams its setpoint from its own
+thread, turns its command requests into MAVLink commands and their acks back into results, logs
+every event as a JSON line and tells the pad its landing state.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from air.mission_types import CommandKind, Decision, MissionConfig
+from air.pad_feed import PadFeed
+from air.parameters import AIR_PARAMS
+from air.preflight import PX4_PARAMS, configuration_problems
+from air.vehicle import Px4Vehicle, SetpointStreamer
+from panodock.clock import Clock, RealClock
+from panodock.dialect import mavlink
+from panodock.eventlog import JsonLinesLog
+from panodock.link import MavLink
+from panodock.params import ParamStore
+from panodock.params.protocol import ParamProtocol
+
+TICK_HZ = 20.0
+LANDING_STATE_PERIOD_S = 0.5
+PX4_MAIN_AUTO, PX4_SUB_LOITER, PX4_MAIN_OFFBOARD = 4, 3, 6
+
+_COMMANDS = {
+    CommandKind.SET_OFFBOARD: (mavlink.MAV_CMD_DO_SET_MODE, (1.0, float(PX4_MAIN_OFFBOARD), 0.0)),
+    CommandKind.ARM: (mavlink.MAV_CMD_COMPONENT_ARM_DISARM, (1.0,)),
+    CommandKind.DISARM: (mavlink.MAV_CMD_COMPONENT_ARM_DISARM, (0.0,)),
+    CommandKind.LAND_HERE: (mavlink.MAV_CMD_NAV_LAND, ()),
+}
+
+
+class ConfigurationError(RuntimeError):
+    """The air unit refuses to start: the reasons are in the message, one per line."""
+
+
+def mission_config(values: dict[str, float | int], *, pad_position: tuple[float, float, float] | None,
+                   waypoints: tuple[tuple[float, float, float], ...] = ()) -> MissionConfig:
+    """The FSM's configuration from the air unit's parameter values."""
+    return MissionConfig(
+        r_scan=values["PDA_R_SCAN"], r_search=values["PDA_R_SEARCH"], r_danger=values["PDA_R_DANGER"],
+        alpha=values["PDA_ALPHA"], hover_timeout_s=values["PDA_HOVER_TMO"],
+        clear_dwell_s=values["PDA_CLEAR_DWELL"], takeoff_alt=values["PDA_TKO_ALT"],
+        prelanding_alt=values["PDA_PRELAND_ALT"], retreat_alt=values["PDA_RETREAT_ALT"],
+        retreat_offset=(values["PDA_RETREAT_N"], values["PDA_RETREAT_E"]),
+        waypoint_radius=values["PDA_WP_RADIUS"], waypoints=waypoints, pad_position=pad_position,
+        battery_low_fraction=values["PDA_BAT_LOW"], unknown_lowbat_action=int(values["PDA_UNK_LOWBAT"]),
+        descent_speed=values["PDA_DESC_SPEED"], offboard_retries=int(values["PDA_OFFB_RETRY"]),
+        offboard_backoff_s=values["PDA_OFFB_BACKOFF"], command_timeout_s=values["PDA_CMD_TMO"])
+
+
+@dataclass
+class CompanionReport:
+    outcome: str | None
+    state: str
+    events: list[dict] = field(default_factory=list)
+    problems: list[str] = field(default_factory=list)
+
+
+class Companion:
+    def __init__(self, *, fcu: MavLink, pad: MavLink, store: ParamStore, clock: Clock | None = None,
+                 event_log: JsonLinesLog | None = None,
+                 waypoints: tuple[tuple[float, float, float], ...] = (),
+                 mission_factory: Callable[..., object] | None = None) -> None:
+        if store.table is not AIR_PARAMS:
+            raise ValueError("Companion needs the air unit's parameter store")
+        self.clock = clock or RealClock()
+        self.store = store
+        self.values = store.snapshot()  # parameter changes take effect at the next start
+        self.fcu_link, self.pad_link = fcu, pad
+        protocol = ParamProtocol(store, system_id=fcu.source_system, component_id=fcu.source_component)
+        self.vehicle = Px4Vehicle(fcu, clock=self.clock, target_system=int(self.values["PDA_SYSID"]),
+                                  param_protocol=protocol)
+        self.feed = PadFeed(pad, feed_timeout_s=self.values["PDA_FEED_TMO"],
+                            pad_id=int(self.values["PDA_PAD_ID"]), clock=self.clock)
+        self.streamer = SetpointStreamer(self.vehicle, self.values["PDA_SP_RATE"])
+        self.log = event_log or JsonLinesLog(None)
+        self.waypoints = waypoints
+        self._mission_factory = mission_factory
+        self.mission = None
+        self._pending: dict[CommandKind, object] = {}
+        self._stop = threading.Event()
+        self._last_landing_state = -math.inf
+        self._last_state: str | None = None
+        self._started = self.clock.now()
+
+    # -- start-up ---------------------------------------------------------------------------
+    def start_links(self) -> None:
+        self.vehicle.start()
+        self.feed.start()
+
+    def preflight(self, *, connect_timeout_s: float = 10.0) -> list[str]:
+        """Connect to PX4, read its parameters and check the configuration: the problems found."""
+        if not self.vehicle.wait_connected(connect_timeout_s):
+            return [f"no PX4 heartbeat on {self.fcu_link.url} within {connect_timeout_s:g} s"]
+        self.vehicle.request_streams()
+        px4 = self.vehicle.read_params(PX4_PARAMS)
+        self.log.write({"t": self.clock.now(), "event": "px4_params", "values": px4})
+        return configuration_problems(self.values, px4)
+
+    def _pad_position(self) -> tuple[float, float, float] | None:
+        if int(self.values["PDA_PAD_SRC"]) == 1:
+            return (self.values["PDA_PAD_N"], self.values["PDA_PAD_E"], self.values["PDA_PAD_D"])
+        if self.vehicle.home is not None:  # PX4's home is the take-off point
+            return self.vehicle.home
+        snap = self.vehicle.snapshot()
+        if snap.position is not None and snap.landed_state in (0, 1) and not snap.armed:
+            return snap.position
+        return None
+
+    def _make_mission(self, pad_position):
+        config = mission_config(self.values, pad_position=pad_position, waypoints=self.waypoints)
+        if self._mission_factory is not None:
+            return self._mission_factory(config)
+        from air.mission import Mission
+
+        return Mission(config)
+
+    # -- the loop ------------------------------------------------------------------------------
+    def run(self, *, max_s: float | None = None, stop_when_done: bool = True) -> CompanionReport:
+        """Fly until the mission ends (landed, pilot, aborted), stop() or ``max_s``."""
+        self.clock.register()
+        try:
+            problems = self.preflight()
+            if problems:
+                for p in problems:
+                    self.log.write({"t": self.clock.now(), "event": "refused", "reason": p})
+                return CompanionReport(None, "REFUSED", list(self.log.records), problems)
+            deadline = None if max_s is None else self.clock.now() + max_s
+            pad_position = None
+            while pad_position is None and not self._stopped():
+                pad_position = self._pad_position()
+                if pad_position is None:
+                    self.clock.sleep(0.05)
+            self.feed.pad_position = pad_position
+            self.mission = self._make_mission(pad_position)
+            self.log.write({"t": self.clock.now(), "event": "start", "pad_position": pad_position})
+            self.streamer.start()
+            period = 1.0 / TICK_HZ
+            next_t = self.clock.now()
+            while not self._stopped() and (deadline is None or self.clock.now() < deadline):
+                self.tick(self.clock.now())
+                if stop_when_done and self.mission.outcome in ("landed", "pilot", "aborted"):
+                    break
+                next_t += period
+                self.clock.sleep_until(next_t)
+            return CompanionReport(self.mission.outcome, self.mission.state.value, list(self.log.records))
+        finally:
+            self.clock.unregister()
+
+    def tick(self, now: float) -> Decision:
+        vehicle = self.vehicle.snapshot(now)
+        feed = self.feed.snapshot(now)
+        self._collect_command_results(now)
+        decision = self.mission.step(vehicle, feed)
+        self.streamer.setpoint = decision.setpoint
+        for request in decision.commands:
+            command, params = _COMMANDS[request.kind]
+            self._pending[request.kind] = self.vehicle.submit_command(
+                command, params, timeout_s=self.values["PDA_CMD_TMO"])
+            self.log.write({"t": now, "event": "command", "kind": request.kind.value, "reason": request.reason})
+        for event in decision.events:
+            self.log.write({"event": "transition", **event.to_json_dict()})
+        self._send_landing_state(now, vehicle)
+        return decision
+
+    def _collect_command_results(self, now: float) -> None:
+        for kind, pending in list(self._pending.items()):
+            result = pending.result
+            if result is None:
+                continue
+            del self._pending[kind]
+            self.mission.command_result(kind, result.accepted, now, result.text)
+            self.log.write({"t": now, "event": "command_result", "kind": kind.value,
+                            "accepted": result.accepted, "detail": result.text})
+
+    def _send_landing_state(self, now: float, vehicle) -> None:
+        state = self.mission.state.value
+        if state == self._last_state and now - self._last_landing_state < LANDING_STATE_PERIOD_S:
+            return
+        self._last_state, self._last_landing_state = state, now
+        pad = self.feed.pad_position or (0.0, 0.0, 0.0)
+        pos = vehicle.position or (math.nan, math.nan, math.nan)
+        spot = self.mission.target_spot
+        spot_n, spot_e = (spot[0] - pad[0], spot[1] - pad[1]) if spot is not None else (math.nan, math.nan)
+        self.pad_link.send(mavlink.MAVLink_panodock_landing_state_message(
+            time_boot_ms=int((now - self._started) * 1000) & 0xFFFFFFFF, spot_north=spot_n, spot_east=spot_e,
+            vehicle_north=pos[0] - pad[0], vehicle_east=pos[1] - pad[1], vehicle_down=pos[2] - pad[2],
+            nearest_person_dm=0xFFFF, pad_id=int(self.values["PDA_PAD_ID"]),
+            state=getattr(mavlink, f"PANODOCK_MISSION_STATE_{state}", 0)))
+
+    # -- shutdown ---------------------------------------------------------------------------
+    def _stopped(self) -> bool:
+        return self._stop.is_set() or getattr(self.clock, "stopped", False)
+
+    def request_stop(self) -> None:
+        self._stop.set()
+
+    def shutdown(self) -> None:
+        """Leave the vehicle in a safe state: Hold if we are flying it in OFFBOARD; then stop."""
+        snap = self.vehicle.snapshot()
+        ours = self.mission is not None and self.mission.outcome is None
+        if ours and snap.armed and snap.main_mode == PX4_MAIN_OFFBOARD and snap.landed_state != 1:
+            self.vehicle.submit_command(mavlink.MAV_CMD_DO_SET_MODE,
+                                        (1.0, float(PX4_MAIN_AUTO), float(PX4_SUB_LOITER)))
+            self.log.write({"t": self.clock.now(), "event": "shutdown", "action": "AUTO.LOITER requested"})
+        self.streamer.stop()
+        self.feed.stop()
+        self.vehicle.stop()
+        self.log.close()

@@ -1,0 +1,139 @@
+"""The pad feed: the ground unit's persons and status messages, judged fresh, signed and healthy.
+
+Runs on its own link (PX4 drops custom dialects, so the pad's messages come over a second radio or
+Wi-Fi, not through PX4). Only complete frames count; pad-frame positions are converted to the
+vehicle's local NED with the pad position. The feed is *unknown* (never "clear") when no frame has
+arrived, the newest is older than the feed timeout, the pad's status is missing or not healthy, or
+the pad id does not match. Unsigned or badly signed frames never get this far (the link drops and
+counts them).
+"""
+
+from __future__ import annotations
+
+import threading
+from dataclasses import dataclass
+
+from air.mission_types import FeedSnapshot, Person
+from panodock.clock import Clock, RealClock
+from panodock.dialect import mavlink
+from panodock.link import MavLink
+from panodock.persons_codec import FrameAssembler, PersonsFrame
+
+STATUS_TIMEOUT_S = 3.0
+
+
+@dataclass(frozen=True)
+class PadStatus:
+    received_at: float
+    health: int
+    faults: int
+    rate_hz: float
+    latency_ms: int
+
+
+def judge_feed(now: float, frame: PersonsFrame | None, frame_received_at: float | None,
+               status: PadStatus | None, *, feed_timeout_s: float,
+               pad_position: tuple[float, float, float] | None) -> FeedSnapshot:
+    """Pure: what the air unit may conclude from the newest frame and status it has."""
+    if frame is None or frame_received_at is None:
+        return FeedSnapshot(False, "no pad data yet")
+    age = max(0.0, now - frame_received_at) + frame.latency_ms / 1000.0
+    if age > feed_timeout_s:
+        return FeedSnapshot(False, f"stale ({age:.2f} s old)", age_s=age, frame_seq=frame.frame_seq)
+    if status is None or now - status.received_at > STATUS_TIMEOUT_S:
+        return FeedSnapshot(False, "no pad status", age_s=age, frame_seq=frame.frame_seq)
+    if status.health != mavlink.PANODOCK_PAD_HEALTH_HEALTHY:
+        return FeedSnapshot(False, f"pad unhealthy: {describe_faults(status.faults, status.health)}",
+                            age_s=age, frame_seq=frame.frame_seq)
+    if pad_position is None:
+        return FeedSnapshot(False, "pad position not known yet", age_s=age, frame_seq=frame.frame_seq)
+    persons = tuple(Person(p.north + pad_position[0], p.east + pad_position[1], p.track_id, p.confidence)
+                    for p in frame.persons)
+    return FeedSnapshot(True, "fresh", persons, age_s=age, frame_seq=frame.frame_seq)
+
+
+def describe_faults(faults: int, health: int) -> str:
+    names = [name[len("PANODOCK_PAD_FAULT_"):].lower().replace("_", " ")
+             for value, name in sorted(_FAULT_NAMES.items()) if faults & value]
+    if names:
+        return ", ".join(names)
+    return {0: "health unknown", 2: "degraded", 3: "unhealthy"}.get(health, f"health {health}")
+
+
+_FAULT_NAMES = {value: entry.name for value, entry in mavlink.enums["PANODOCK_PAD_FAULT"].items()
+                if not entry.name.endswith("ENUM_END")}
+
+
+class PadFeed:
+    """Receives the pad's messages on ``link`` in its own thread; :meth:`snapshot` judges them."""
+
+    def __init__(self, link: MavLink, *, feed_timeout_s: float, pad_id: int = 0,
+                 clock: Clock | None = None, poll_period_s: float = 0.005) -> None:
+        self.link = link
+        self.clock = clock or RealClock()
+        self.pad_id = pad_id
+        self.feed_timeout_s = feed_timeout_s
+        self.pad_position: tuple[float, float, float] | None = None
+        self.assembler = FrameAssembler(timeout_s=min(0.5, feed_timeout_s))
+        self.frames_received = 0
+        self.foreign_pad = 0
+        self._frame: PersonsFrame | None = None
+        self._frame_at: float | None = None
+        self._status: PadStatus | None = None
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._poll_period = poll_period_s
+        self._thread = threading.Thread(target=self._run, name="pad-feed", daemon=True)
+
+    def start(self) -> PadFeed:
+        self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread.is_alive():
+            self._thread.join(timeout=2.0)
+
+    def snapshot(self, now: float | None = None) -> FeedSnapshot:
+        now = self.clock.now() if now is None else now
+        with self._lock:
+            return judge_feed(now, self._frame, self._frame_at, self._status,
+                              feed_timeout_s=self.feed_timeout_s, pad_position=self.pad_position)
+
+    def handle(self, msg, now: float) -> None:
+        kind = msg.get_type()
+        if kind not in ("PANODOCK_PERSONS", "PANODOCK_PAD_STATUS"):
+            return
+        if self.pad_id and msg.pad_id != self.pad_id:
+            self.foreign_pad += 1
+            return
+        if kind == "PANODOCK_PAD_STATUS":
+            status = PadStatus(now, msg.health, msg.faults, msg.detector_rate_chz / 100.0, msg.latency_ms)
+            with self._lock:
+                self._status = status
+            return
+        frame = self.assembler.add(msg, now)
+        if frame is None:
+            return
+        with self._lock:
+            if self._frame is not None and _seq_older(frame.frame_seq, self._frame.frame_seq) \
+                    and now - (self._frame_at or now) < self.feed_timeout_s:
+                return  # reordered: an older frame than the one we have
+            self._frame, self._frame_at = frame, now
+            self.frames_received += 1
+
+    def _run(self) -> None:
+        self.clock.register()
+        try:
+            while not self._stop.is_set() and not getattr(self.clock, "stopped", False):
+                now = self.clock.now()
+                for msg in self.link.poll():
+                    self.handle(msg, now)
+                self.clock.sleep(self._poll_period)
+        finally:
+            self.clock.unregister()
+
+
+def _seq_older(a: int, b: int) -> bool:
+    """True if 16-bit sequence ``a`` comes before ``b`` (wrap-aware)."""
+    return a != b and ((b - a) & 0xFFFF) < 0x8000

@@ -1,0 +1,39 @@
+"""Checks, before the air unit takes control, that its parameters and PX4's can work together (pure)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+# The PX4 parameters the air unit depends on, and what it assumes when PX4 does not answer.
+PX4_PARAMS = ("COM_OF_LOSS_T", "COM_OBL_RC_ACT", "MPC_LAND_SPEED", "MIS_TAKEOFF_ALT",
+              "BAT_LOW_THR", "BAT_CRIT_THR", "COM_DISARM_LAND")
+
+
+def configuration_problems(air: Mapping[str, float | int], px4: Mapping[str, float | int]) -> list[str]:
+    """Every reason the configuration cannot fly safely; empty when it can."""
+    problems = []
+    r_scan, r_search, r_danger = air["PDA_R_SCAN"], air["PDA_R_SEARCH"], air["PDA_R_DANGER"]
+    if r_search > r_scan:
+        problems.append(f"PDA_R_SEARCH {r_search:g} m exceeds PDA_R_SCAN {r_scan:g} m: the landing spot "
+                        "could lie where the camera cannot vouch for people (r_l <= r_s)")
+    if r_danger >= r_scan:
+        problems.append(f"PDA_R_DANGER {r_danger:g} m must be below PDA_R_SCAN {r_scan:g} m")
+    if air["PDA_PRELAND_ALT"] > air["PDA_RETREAT_ALT"]:
+        problems.append(f"PDA_PRELAND_ALT {air['PDA_PRELAND_ALT']:g} m is above PDA_RETREAT_ALT "
+                        f"{air['PDA_RETREAT_ALT']:g} m: retreating would descend")
+    if air["PDA_FEED_TMO"] >= air["PDA_HOVER_TMO"]:
+        problems.append("PDA_FEED_TMO must be shorter than PDA_HOVER_TMO")
+    loss_t = px4.get("COM_OF_LOSS_T")
+    if loss_t is None:
+        problems.append("PX4 did not report COM_OF_LOSS_T: cannot check the setpoint rate against it")
+    else:
+        period = 1.0 / air["PDA_SP_RATE"]
+        if period * 3 > loss_t:
+            problems.append(f"setpoint period {period * 1000:.0f} ms (PDA_SP_RATE {air['PDA_SP_RATE']:g} Hz) "
+                            f"leaves less than 3 setpoints per COM_OF_LOSS_T {loss_t:g} s: one late "
+                            "setpoint would trigger PX4's offboard-loss failsafe")
+    land_speed = px4.get("MPC_LAND_SPEED")
+    if land_speed is not None and air["PDA_DESC_SPEED"] > 2.0 * float(land_speed):
+        problems.append(f"PDA_DESC_SPEED {air['PDA_DESC_SPEED']:g} m/s is more than twice PX4's "
+                        f"MPC_LAND_SPEED {land_speed:g} m/s")
+    return problems

@@ -1,0 +1,314 @@
+"""The PX4 autopilot as the companion sees it over MAVLink (the shell around the mission FSM).
+
+A receive thread tracks heartbeat, mode, armed state, landed state, position, battery, command
+acks and parameter values; commands are sent as COMMAND_LONG and resent until PX4 acknowledges
+them or the timeout passes (the MAVLink command protocol); setpoints go out from their own
+thread at a fixed rate (:class:`SetpointStreamer`) so nothing else can stall them.
+"""
+
+from __future__ import annotations
+
+import threading
+from dataclasses import dataclass
+
+from air.mission_types import Setpoint, VehicleSnapshot
+from panodock.clock import Clock, RealClock
+from panodock.dialect import mavlink
+from panodock.link import MavLink, PeriodicSender, heartbeat_sender
+from panodock.params.protocol import ParamProtocol
+from panodock.params.wire import decode_param_id, decode_value
+
+PX4_STREAMS_HZ = {
+    mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED: 30.0,
+    mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 5.0,
+    mavlink.MAVLINK_MSG_ID_BATTERY_STATUS: 2.0,
+    mavlink.MAVLINK_MSG_ID_SYS_STATUS: 2.0,
+    mavlink.MAVLINK_MSG_ID_HOME_POSITION: 0.5,
+}
+# SET_POSITION_TARGET_LOCAL_NED type_mask bits that say "ignore"
+_IGNORE_POS, _IGNORE_VEL, _IGNORE_ACC = 0x7, 0x38, 0x1C0
+_IGNORE_YAW, _IGNORE_YAW_RATE = 0x400, 0x800
+_CHARGE_LOW = 2
+
+
+class VehicleError(RuntimeError):
+    """The vehicle did not answer, or refused, in a way the companion cannot work around."""
+
+
+@dataclass(frozen=True)
+class CommandResult:
+    command: int
+    result: int | None  # MAV_RESULT, None = no answer before the timeout
+    text: str
+
+    @property
+    def accepted(self) -> bool:
+        return self.result == mavlink.MAV_RESULT_ACCEPTED
+
+
+class _PendingCommand:
+    def __init__(self, command: int, params: tuple[float, ...], deadline: float, resend_at: float,
+                 timeout_s: float) -> None:
+        self.command = command
+        self.timeout_s = timeout_s
+        self.params = params
+        self.deadline = deadline
+        self.resend_at = resend_at
+        self.confirmation = 0
+        self.result: CommandResult | None = None
+
+
+def setpoint_message(sp: Setpoint, target_system: int, target_component: int, time_boot_ms: int):
+    """SET_POSITION_TARGET_LOCAL_NED (frame LOCAL_NED) for a position and/or velocity setpoint."""
+    mask = _IGNORE_ACC | _IGNORE_YAW_RATE
+    pos = sp.position or (0.0, 0.0, 0.0)
+    vel = sp.velocity or (0.0, 0.0, 0.0)
+    if sp.position is None:
+        mask |= _IGNORE_POS
+    if sp.velocity is None:
+        mask |= _IGNORE_VEL
+    if sp.yaw is None:
+        mask |= _IGNORE_YAW
+    return mavlink.MAVLink_set_position_target_local_ned_message(
+        time_boot_ms & 0xFFFFFFFF, target_system, target_component, mavlink.MAV_FRAME_LOCAL_NED, mask,
+        pos[0], pos[1], pos[2], vel[0], vel[1], vel[2], 0.0, 0.0, 0.0, sp.yaw or 0.0, 0.0)
+
+
+class Px4Vehicle:
+    """MAVSDK-like view of one PX4 vehicle on a link; the companion is MAVLink component 191."""
+
+    def __init__(self, link: MavLink, *, clock: Clock | None = None, target_system: int = 1,
+                 target_component: int = 1, heartbeat_timeout_s: float = 2.0,
+                 param_protocol: ParamProtocol | None = None, poll_period_s: float = 0.005) -> None:
+        self.link = link
+        self.clock = clock or RealClock()
+        self.target_system = target_system
+        self.target_component = target_component
+        self._hb_timeout = heartbeat_timeout_s
+        self._params_server = param_protocol
+        self._poll_period = poll_period_s
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="px4-receive", daemon=True)
+        self._heartbeat: PeriodicSender | None = None
+        self._pending: dict[int, _PendingCommand] = {}
+        self._px4_params: dict[str, float | int] = {}
+        self._started_at = self.clock.now()
+        # tracked state
+        self.last_heartbeat: float | None = None
+        self.armed = False
+        self.main_mode = 0
+        self.sub_mode = 0
+        self.landed_state = 0
+        self.position: tuple[float, float, float] | None = None
+        self.velocity: tuple[float, float, float] | None = None
+        self.battery_remaining: float | None = None
+        self.battery_low = False
+        self.home: tuple[float, float, float] | None = None
+        self.statustexts: list[tuple[float, int, str]] = []
+
+    # -- lifecycle -------------------------------------------------------------------------
+    def start(self) -> Px4Vehicle:
+        self._heartbeat = heartbeat_sender(self.link, mav_type=mavlink.MAV_TYPE_ONBOARD_CONTROLLER,
+                                           clock=self.clock)
+        self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._heartbeat is not None:
+            self._heartbeat.stop()
+        if self._thread.is_alive():
+            self._thread.join(timeout=2.0)
+
+    # -- state -----------------------------------------------------------------------------
+    def connected(self, now: float | None = None) -> bool:
+        now = self.clock.now() if now is None else now
+        return self.last_heartbeat is not None and now - self.last_heartbeat <= self._hb_timeout
+
+    def snapshot(self, now: float | None = None) -> VehicleSnapshot:
+        now = self.clock.now() if now is None else now
+        with self._lock:
+            return VehicleSnapshot(t=now, connected=self.connected(now), armed=self.armed,
+                                   main_mode=self.main_mode, sub_mode=self.sub_mode,
+                                   landed_state=self.landed_state if 0 <= self.landed_state <= 4 else 0,
+                                   position=self.position, velocity=self.velocity,
+                                   battery_remaining=self.battery_remaining, battery_low=self.battery_low)
+
+    def wait_connected(self, timeout_s: float) -> bool:
+        deadline = self.clock.now() + timeout_s
+        while not self.connected() and self.clock.now() < deadline and not self._stopped():
+            self.clock.sleep(0.05)
+        return self.connected()
+
+    def _stopped(self) -> bool:
+        return self._stop.is_set() or getattr(self.clock, "stopped", False)
+
+    # -- commands ----------------------------------------------------------------------------
+    def submit_command(self, command: int, params: tuple[float, ...] = (), *, timeout_s: float = 1.5,
+                       resend_s: float = 0.5) -> _PendingCommand:
+        """Send COMMAND_LONG now; resent every ``resend_s`` until acknowledged or ``timeout_s``."""
+        params = tuple(params) + (0.0,) * (7 - len(params))
+        now = self.clock.now()
+        pending = _PendingCommand(command, params, now + timeout_s, now + resend_s, timeout_s)
+        with self._lock:
+            self._pending[command] = pending  # a newer request for the same command replaces the old
+        self._send_command(pending)
+        return pending
+
+    def command(self, command: int, params: tuple[float, ...] = (), *, timeout_s: float = 1.5) -> CommandResult:
+        """Send a command and wait (on the clock) for its COMMAND_ACK."""
+        pending = self.submit_command(command, params, timeout_s=timeout_s)
+        while pending.result is None and not self._stopped():
+            self.clock.sleep(0.01)
+        return pending.result or CommandResult(command, None, "stopped")
+
+    def _send_command(self, pending: _PendingCommand) -> None:
+        self.link.send(mavlink.MAVLink_command_long_message(
+            self.target_system, self.target_component, pending.command, pending.confirmation, *pending.params))
+
+    def _service_commands(self, now: float) -> None:
+        with self._lock:
+            pending = [p for p in self._pending.values() if p.result is None]
+        for p in pending:
+            if now >= p.deadline:
+                p.result = CommandResult(p.command, None, f"no COMMAND_ACK within {p.timeout_s:.1f} s")
+            elif now >= p.resend_at:
+                p.confirmation = min(p.confirmation + 1, 255)
+                p.resend_at = now + 0.5
+                self._send_command(p)
+
+    # -- parameters of PX4 -----------------------------------------------------------------
+    def read_params(self, names: tuple[str, ...], *, timeout_s: float = 3.0) -> dict[str, float | int]:
+        """Read PX4 parameters by name (PARAM_REQUEST_READ); missing ones are absent in the result."""
+        deadline = self.clock.now() + timeout_s
+        next_ask = 0.0
+        while not self._stopped():
+            now = self.clock.now()
+            with self._lock:
+                missing = [n for n in names if n not in self._px4_params]
+            if not missing or now >= deadline:
+                break
+            if now >= next_ask:
+                for name in missing:
+                    self.link.send(mavlink.MAVLink_param_request_read_message(
+                        self.target_system, self.target_component, name.encode("ascii"), -1))
+                next_ask = now + 0.5
+            self.clock.sleep(0.02)
+        with self._lock:
+            return {n: self._px4_params[n] for n in names if n in self._px4_params}
+
+    # -- setpoints and streams ---------------------------------------------------------------
+    def send_setpoint(self, sp: Setpoint) -> None:
+        ms = int((self.clock.now() - self._started_at) * 1000)
+        self.link.send(setpoint_message(sp, self.target_system, self.target_component, ms))
+
+    def request_streams(self, rates_hz: dict[int, float] | None = None) -> None:
+        for msg_id, hz in (rates_hz or PX4_STREAMS_HZ).items():
+            self.submit_command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, (float(msg_id), 1e6 / hz))
+
+    # -- receive loop --------------------------------------------------------------------------
+    def _run(self) -> None:
+        self.clock.register()
+        try:
+            while not self._stopped():
+                now = self.clock.now()
+                for msg in self.link.poll():
+                    self._handle(msg, now)
+                self._service_commands(now)
+                self.clock.sleep(self._poll_period)
+        finally:
+            self.clock.unregister()
+
+    def _handle(self, msg, now: float) -> None:
+        kind = msg.get_type()
+        if self._params_server is not None and kind.startswith("PARAM_") and kind != "PARAM_VALUE":
+            for reply in self._params_server.handle(msg):
+                self.link.send(reply)
+            return
+        if msg.get_srcSystem() != self.target_system:
+            return
+        handler = getattr(self, f"_on_{kind.lower()}", None)
+        if handler is not None:
+            with self._lock:
+                handler(msg, now)
+
+    def _on_heartbeat(self, msg, now: float) -> None:
+        if msg.get_srcComponent() != self.target_component or msg.autopilot != mavlink.MAV_AUTOPILOT_PX4:
+            return
+        self.last_heartbeat = now
+        self.armed = bool(msg.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+        self.main_mode = (msg.custom_mode >> 16) & 0xFF
+        self.sub_mode = (msg.custom_mode >> 24) & 0xFF
+
+    def _on_local_position_ned(self, msg, now: float) -> None:
+        self.position = (msg.x, msg.y, msg.z)
+        self.velocity = (msg.vx, msg.vy, msg.vz)
+
+    def _on_extended_sys_state(self, msg, now: float) -> None:
+        self.landed_state = msg.landed_state
+
+    def _on_sys_status(self, msg, now: float) -> None:
+        if msg.battery_remaining >= 0:
+            self.battery_remaining = min(msg.battery_remaining, 100) / 100.0
+
+    def _on_battery_status(self, msg, now: float) -> None:
+        if msg.battery_remaining >= 0:
+            self.battery_remaining = min(msg.battery_remaining, 100) / 100.0
+        self.battery_low = msg.charge_state >= _CHARGE_LOW
+
+    def _on_home_position(self, msg, now: float) -> None:
+        self.home = (msg.x, msg.y, msg.z)
+
+    def _on_statustext(self, msg, now: float) -> None:
+        self.statustexts.append((now, msg.severity, str(msg.text)))
+        del self.statustexts[:-100]
+
+    def _on_command_ack(self, msg, now: float) -> None:
+        pending = self._pending.get(msg.command)
+        if pending is None or pending.result is not None:
+            return
+        if msg.result == mavlink.MAV_RESULT_IN_PROGRESS:
+            pending.deadline = max(pending.deadline, now + 3.0)
+            pending.resend_at = pending.deadline
+            return
+        names = {0: "accepted", 1: "temporarily rejected", 2: "denied", 3: "unsupported", 4: "failed"}
+        pending.result = CommandResult(msg.command, msg.result, names.get(msg.result, f"result {msg.result}"))
+
+    def _on_param_value(self, msg, now: float) -> None:
+        if msg.get_srcComponent() != self.target_component:
+            return
+        self._px4_params[decode_param_id(msg.param_id)] = decode_value(msg.param_value, msg.param_type)
+
+
+class SetpointStreamer:
+    """Streams the current setpoint at ``rate_hz`` from its own thread; None = send nothing."""
+
+    def __init__(self, vehicle: Px4Vehicle, rate_hz: float) -> None:
+        self._vehicle = vehicle
+        self._setpoint: Setpoint | None = None
+        self.sent_times: list[float] = []
+        self.record_times = False
+        self._sender = PeriodicSender(self._tick, 1.0 / rate_hz, clock=vehicle.clock, name="setpoints")
+
+    @property
+    def setpoint(self) -> Setpoint | None:
+        return self._setpoint
+
+    @setpoint.setter
+    def setpoint(self, value: Setpoint | None) -> None:
+        self._setpoint = value  # one reference assignment: atomic
+
+    def _tick(self) -> None:
+        sp = self._setpoint
+        if sp is not None:
+            self._vehicle.send_setpoint(sp)
+            if self.record_times:
+                self.sent_times.append(self._vehicle.clock.now())
+
+    def start(self) -> SetpointStreamer:
+        self._sender.start()
+        return self
+
+    def stop(self) -> None:
+        self._sender.stop()

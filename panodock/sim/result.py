@@ -1,0 +1,83 @@
+"""What one closed-loop run produced: outcome, touchdown, states, violations, and the tracks."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+
+@dataclass
+class Track:
+    t: list[float] = field(default_factory=list)
+    vehicle: list[tuple[float, float, float]] = field(default_factory=list)  # local NED, truth
+    people: list[list[tuple[int, float, float]]] = field(default_factory=list)  # local N/E, truth
+    state: list[str] = field(default_factory=list)
+
+
+@dataclass
+class SimResult:
+    scenario: str
+    outcome: str
+    touchdown: tuple[float, float] | None
+    min_person_distance_at_touchdown: float | None
+    states: list[str]
+    violations: list[str]
+    sim_s: float
+    wall_s: float
+    pad: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    target_spot: tuple[float, float] | None = None
+    alpha: float = 1.0
+    r_scan: float = 3.0
+    r_search: float = 1.0
+    r_danger: float = 0.5
+    events: list[dict[str, Any]] = field(default_factory=list)
+    track: Track = field(default_factory=Track)
+    link_stats: dict[str, Any] = field(default_factory=dict)
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "scenario": self.scenario,
+            "outcome": self.outcome,
+            "touchdown": None if self.touchdown is None else {"x": round(self.touchdown[0], 3),
+                                                              "y": round(self.touchdown[1], 3)},
+            "min_person_distance_at_touchdown": None if self.min_person_distance_at_touchdown is None
+            else round(self.min_person_distance_at_touchdown, 3),
+            "states": self.states,
+            "violations": self.violations,
+            "sim_s": round(self.sim_s, 2),
+            "wall_s": round(self.wall_s, 2),
+            "target_spot": None if self.target_spot is None else {"x": round(self.target_spot[0], 3),
+                                                                  "y": round(self.target_spot[1], 3)},
+            "alpha": self.alpha,
+            "link": self.link_stats,
+        }
+
+
+def expectation_problems(result: SimResult, expect: dict[str, Any], *, pad_tolerance: float = 0.35) -> list[str]:
+    """Where a run differs from its scenario's ``expect`` block (empty when it matches)."""
+    problems = []
+    if "outcome" in expect and result.outcome != expect["outcome"]:
+        problems.append(f"outcome {result.outcome!r}, expected {expect['outcome']!r}")
+    where = expect.get("touchdown", "any")
+    if where is None and result.touchdown is not None:
+        problems.append(f"touched down at {result.touchdown}, expected no touchdown")
+    if where in ("pad", "spot") and result.touchdown is None:
+        problems.append(f"no touchdown, expected one at the {where}")
+    if where == "pad" and result.touchdown is not None:
+        off = ((result.touchdown[0] - result.pad[0]) ** 2 + (result.touchdown[1] - result.pad[1]) ** 2) ** 0.5
+        if off > pad_tolerance:
+            problems.append(f"touched down {off:.2f} m from the pad, expected on it")
+    if where == "spot":
+        if result.target_spot is None:
+            problems.append("no emergency spot was chosen")
+        elif result.touchdown is not None:
+            off = ((result.touchdown[0] - result.target_spot[0]) ** 2 + (result.touchdown[1] - result.target_spot[1]) ** 2) ** 0.5
+            if off > pad_tolerance:
+                problems.append(f"touched down {off:.2f} m from the chosen spot")
+    for state in expect.get("states_include", []):
+        if state not in result.states:
+            problems.append(f"state {state} never entered (states: {result.states})")
+    for state in expect.get("states_exclude", []):
+        if state in result.states:
+            problems.append(f"state {state} entered, expected not")
+    return problems
