@@ -28,7 +28,7 @@ TICK_HZ = 20.0
 LANDING_STATE_PERIOD_S = 0.5
 PX4_MAIN_AUTO, PX4_SUB_LOITER, PX4_MAIN_OFFBOARD = 4, 3, 6
 
-_COMMANDS = {
+MAV_COMMANDS = {
     CommandKind.SET_OFFBOARD: (mavlink.MAV_CMD_DO_SET_MODE, (1.0, float(PX4_MAIN_OFFBOARD), 0.0)),
     CommandKind.ARM: (mavlink.MAV_CMD_COMPONENT_ARM_DISARM, (1.0,)),
     CommandKind.DISARM: (mavlink.MAV_CMD_COMPONENT_ARM_DISARM, (0.0,)),
@@ -161,7 +161,7 @@ class Companion:
         decision = self.mission.step(vehicle, feed)
         self.streamer.setpoint = decision.setpoint
         for request in decision.commands:
-            command, params = _COMMANDS[request.kind]
+            command, params = MAV_COMMANDS[request.kind]
             self._pending[request.kind] = self.vehicle.submit_command(
                 command, params, timeout_s=self.values["PDA_CMD_TMO"])
             self.log.write({"t": now, "event": "command", "kind": request.kind.value, "reason": request.reason})

@@ -58,20 +58,24 @@ class _PendingCommand:
         self.result: CommandResult | None = None
 
 
-def setpoint_message(sp: Setpoint, target_system: int, target_component: int, time_boot_ms: int):
-    """SET_POSITION_TARGET_LOCAL_NED (frame LOCAL_NED) for a position and/or velocity setpoint."""
+def setpoint_fields(sp: Setpoint) -> tuple[int, tuple[float, float, float], tuple[float, float, float], float]:
+    """(type_mask, position, velocity, yaw) of SET_POSITION_TARGET_LOCAL_NED for a setpoint."""
     mask = _IGNORE_ACC | _IGNORE_YAW_RATE
-    pos = sp.position or (0.0, 0.0, 0.0)
-    vel = sp.velocity or (0.0, 0.0, 0.0)
     if sp.position is None:
         mask |= _IGNORE_POS
     if sp.velocity is None:
         mask |= _IGNORE_VEL
     if sp.yaw is None:
         mask |= _IGNORE_YAW
+    return mask, sp.position or (0.0, 0.0, 0.0), sp.velocity or (0.0, 0.0, 0.0), sp.yaw or 0.0
+
+
+def setpoint_message(sp: Setpoint, target_system: int, target_component: int, time_boot_ms: int):
+    """SET_POSITION_TARGET_LOCAL_NED (frame LOCAL_NED) for a position and/or velocity setpoint."""
+    mask, pos, vel, yaw = setpoint_fields(sp)
     return mavlink.MAVLink_set_position_target_local_ned_message(
         time_boot_ms & 0xFFFFFFFF, target_system, target_component, mavlink.MAV_FRAME_LOCAL_NED, mask,
-        pos[0], pos[1], pos[2], vel[0], vel[1], vel[2], 0.0, 0.0, 0.0, sp.yaw or 0.0, 0.0)
+        pos[0], pos[1], pos[2], vel[0], vel[1], vel[2], 0.0, 0.0, 0.0, yaw, 0.0)
 
 
 class Px4Vehicle:

@@ -155,3 +155,9 @@ def test_a_real_gcs_lists_and_sets_parameters_and_the_file_survives_a_restart(tm
     restarted, _ = ParamStore.open(AIR_PARAMS, path)
     assert restarted.get("PDA_R_SCAN") == 4.0 and restarted.get("PDA_OFFB_RETRY") == 9
     gcs.close()
+
+
+def test_generated_parameter_reference_is_up_to_date():
+    from panodock.params.reference import REFERENCE_PATH, reference_markdown
+
+    assert REFERENCE_PATH.read_text() == reference_markdown(), "run: panodock params doc --write"

@@ -34,7 +34,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                               ("set", "set one parameter (validated, saved atomically)"),
                               ("doc", "print the parameter reference as markdown")):
         a = actions.add_parser(action, help=help_text)
-        a.add_argument("--unit", choices=sorted(TABLES), required=True)
+        a.add_argument("--unit", choices=sorted(TABLES), required=action != "doc")
         a.add_argument("--file", type=Path, default=None,
                        help="parameter file (default ~/.config/panodock/<unit>_params.json)")
         if action in ("get", "set"):
@@ -43,15 +43,22 @@ def register(sub: argparse._SubParsersAction) -> None:
             a.add_argument("value")
         if action == "list":
             a.add_argument("--json", action="store_true")
+        if action == "doc":
+            a.add_argument("--write", action="store_true", help="write docs/parameters.md")
         a.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    table = table_for(args.unit)
     if args.action == "doc":
-        print(f"### {args.unit} unit (`{table.prefix}*`)\n")
-        print(table.markdown())
+        from panodock.params.reference import REFERENCE_PATH, reference_markdown
+
+        if args.write:
+            REFERENCE_PATH.write_text(reference_markdown())
+            print(f"wrote {REFERENCE_PATH}")
+        else:
+            print(reference_markdown())
         return 0
+    table = table_for(args.unit)
     store, report = ParamStore.open(table, args.file or default_file(args.unit))
     for problem in report.problems:
         print(f"warning: {problem}", file=sys.stderr)

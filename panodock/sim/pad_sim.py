@@ -26,7 +26,7 @@ STATE_NAMES = {value: entry.name[len(_STATE_PREFIX):]
 
 class PadSimulator:
     def __init__(self, world: PadWorld, *, url: str, key: bytes | None, pad_id: int = 1,
-                 clock: Clock | None = None, system_id: int = 200) -> None:
+                 clock: Clock | None = None, system_id: int = 200, t0: float | None = None) -> None:
         self.world = world
         self.clock = clock or RealClock()
         signing = SigningConfig(key) if key is not None else None
@@ -40,6 +40,7 @@ class PadSimulator:
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="pad-sim", daemon=True)
         self._spoof_seq = 40000
+        self._t0 = t0
 
     def start(self) -> PadSimulator:
         self._thread.start()
@@ -56,7 +57,7 @@ class PadSimulator:
         clock, world = self.clock, self.world
         clock.register()
         try:
-            start = clock.now()
+            start = clock.now() if self._t0 is None else self._t0
             period = 1.0 / world.perception.rate_hz
             next_frame, next_status = start, start
             while not self._stop.is_set() and not getattr(clock, "stopped", False):

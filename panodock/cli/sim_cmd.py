@@ -1,0 +1,91 @@
+"""``panodock sim``: the closed-loop demo, the Monte Carlo safety harness, and the simulated PX4.
+
+    panodock sim --scenario person_stays --plot out/demo.png     # real time, prints the outcome
+    panodock sim --scenario clear --lockstep --json               # as fast as the CPU allows
+    panodock sim --monte-carlo 1000 --seed 1 --json               # randomized runs, lockstep
+    panodock sim vehicle --url udpout:127.0.0.1:14540             # a simulated PX4 on its own
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from panodock.cli import CliError
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("sim", help="closed-loop simulation, Monte Carlo, simulated PX4",
+                       description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--scenario", default="person_stays",
+                   help="built-in scenario name or scenario JSON file (default person_stays)")
+    p.add_argument("--list", action="store_true", help="list the built-in scenarios")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.add_argument("--plot", type=Path, default=None, help="write the run's figure (PNG)")
+    p.add_argument("--alpha", type=float, default=None, help="override PDA_ALPHA")
+    p.add_argument("--lockstep", action="store_true", help="simulated clock, far faster than real time")
+    p.add_argument("--fcu", default=None, help="fly another MAVLink vehicle (e.g. PX4 SITL udpin:0.0.0.0:14540)")
+    p.add_argument("--log", type=Path, default=None, help="write the air unit's event log (JSON lines)")
+    p.add_argument("--noise", action="store_true", help="PX4 position-estimate noise and drift")
+    p.add_argument("--monte-carlo", type=int, default=0, metavar="N", help="run N randomized scenarios")
+    p.add_argument("--algorithm", choices=("ours", "paper", "both"), default="both",
+                   help="with --monte-carlo: which mission algorithm(s) to run")
+    p.add_argument("--workers", type=int, default=0, help="with --monte-carlo: processes (0 = all cores)")
+    p.set_defaults(func=run)
+    vehicle_sub = p.add_subparsers(dest="sim_command", metavar="vehicle")
+    v = vehicle_sub.add_parser("vehicle", help="run the simulated PX4 alone for any MAVLink tool")
+    try:
+        from panodock.cli import sim_vehicle
+    except ImportError:  # the simulated PX4 is not installed
+        return
+    sim_vehicle.add_arguments(v)
+    v.set_defaults(func=sim_vehicle.run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from panodock.sim.scenario import ScenarioError, builtin_names, load_scenario
+
+    if args.list:
+        for name in builtin_names():
+            print(f"{name:<24} {load_scenario(name).description}")
+        return 0
+    if args.monte_carlo:
+        from panodock.sim.monte_carlo import run_monte_carlo
+
+        report = run_monte_carlo(args.monte_carlo, seed=args.seed, algorithm=args.algorithm,
+                                 workers=args.workers, progress=not args.json)
+        print(json.dumps(report, indent=2))
+        return 0 if not report.get("violations") else 1
+    try:
+        scenario = load_scenario(args.scenario)
+    except ScenarioError as exc:
+        raise CliError(str(exc)) from None
+    from panodock.sim.closed_loop import RunOptions, run_scenario
+    from panodock.sim.result import expectation_problems
+
+    if not args.json:
+        mode = "lockstep" if args.lockstep else "real time"
+        print(f"scenario {scenario.name} ({mode}): {scenario.description}", flush=True)
+    options = RunOptions(seed=args.seed, lockstep=args.lockstep, alpha=args.alpha, fcu_url=args.fcu,
+                         event_log=args.log, noise=args.noise)
+    result = run_scenario(scenario, options)
+    body = result.to_json()
+    body["expectation_problems"] = expectation_problems(result, scenario.expect)
+    if args.plot is not None:
+        from panodock.sim.plot import plot_run
+
+        body["plot"] = str(plot_run(result, args.plot))
+    if args.json:
+        print(json.dumps(body, indent=2))
+    else:
+        for record in result.events:
+            if record.get("event") == "transition":
+                print(f"  t={record['t']:7.2f}s  {record['state_from']:>17} -> {record['state_to']:<17} {record['reason']}")
+        print(f"outcome: {result.outcome}; touchdown: {body['touchdown']}; nearest person at touchdown: "
+              f"{body['min_person_distance_at_touchdown']} m; violations: {result.violations or 'none'}")
+        if args.plot is not None:
+            print(f"plot: {body['plot']}")
+    return 0 if not result.violations else 1

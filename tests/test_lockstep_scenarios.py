@@ -1,0 +1,37 @@
+"""Every built-in scenario through the single-thread lockstep loop (same FSM, optimizer, PX4 model
+and pad world as the socket closed loop), and a small Monte Carlo batch: outcome and 0 violations."""
+
+from __future__ import annotations
+
+import pytest
+
+from air.mission import Mission
+from panodock.sim.lockstep_loop import run_lockstep
+from panodock.sim.monte_carlo import run_monte_carlo
+from panodock.sim.result import expectation_problems
+from panodock.sim.scenario import builtin_names, load_scenario
+
+
+@pytest.mark.parametrize("name", builtin_names())
+def test_builtin_scenario_meets_its_expectation(name):
+    scenario = load_scenario(name)
+    result = run_lockstep(scenario, seed=0, mission_factory=Mission)
+    assert result.violations == []
+    assert expectation_problems(result, scenario.expect) == []
+
+
+def test_alpha_moves_the_spot_away_from_the_person_nearest_the_pad():
+    scenario = load_scenario("two_people_alpha")
+    distances = []
+    for alpha in (0.0, 1.0, 2.0):
+        scenario_a = scenario.__class__(**{**scenario.__dict__, "params": {"PDA_ALPHA": alpha}})
+        result = run_lockstep(scenario_a, seed=0, mission_factory=Mission)
+        spot = result.target_spot
+        distances.append(((spot[0] - 0.9) ** 2 + spot[1] ** 2) ** 0.5)
+    assert distances[0] < distances[1] < distances[2]
+
+
+def test_small_monte_carlo_batch_has_no_violations():
+    report = run_monte_carlo(24, seed=7, algorithm="ours", workers=1)
+    assert report["runs"] == 24 and report["violations"] == 0
+    assert report["landed"] + report["holding"] + report["pilot"] == 24
