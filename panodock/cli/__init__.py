@@ -20,6 +20,8 @@ SUBCOMMANDS = (
     "panodock.cli.sim_cmd",
     "panodock.cli.air_cmd",
     "panodock.cli.synth_cmd",
+    "panodock.cli.ground_cmds",
+    "panodock.cli.ground_cmd",
 )
 
 

@@ -83,7 +83,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         for record in result.events:
             if record.get("event") == "transition":
-                print(f"  t={record['t']:7.2f}s  {record['state_from']:>17} -> {record['state_to']:<17} {record['reason']}")
+                print(f"  t={record['t']:7.2f}s  {record['from']:>17} -> {record['to']:<17} {record['reason']}")
         print(f"outcome: {result.outcome}; touchdown: {body['touchdown']}; nearest person at touchdown: "
               f"{body['min_person_distance_at_touchdown']} m; violations: {result.violations or 'none'}")
         if args.plot is not None:

@@ -131,7 +131,7 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> SimR
         violations.append(f"run ended in {mission.state.value} without a decision")
     elif outcome == "aborted":
         violations.append("air unit aborted: " + next((e["reason"] for e in reversed(log.records)
-                                                       if e.get("state_to") == "ABORTED"), "?"))
+                                                       if e.get("to") == "ABORTED"), "?"))
     states = _states(log.records)
     return SimResult(
         scenario=scenario.name, outcome=outcome, touchdown=recorder.monitor.touchdown,
@@ -148,8 +148,8 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> SimR
 def _states(records: list[dict]) -> list[str]:
     states = ["INIT"]
     for record in records:
-        if record.get("event") == "transition" and record.get("state_to") != states[-1]:
-            states.append(record["state_to"])
+        if record.get("event") == "transition" and record.get("to") != states[-1]:
+            states.append(record["to"])
     return states
 
 

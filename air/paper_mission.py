@@ -1,0 +1,185 @@
+"""The paper's Algorithm 1 ("Safe landing algorithm") as written, for comparison with ``Mission``.
+
+Same interface as :class:`air.mission.Mission`. INIT (stream, OFFBOARD, arm), TAKEOFF, MISSION,
+the land command, touchdown, pilot takeover and PX4 link loss are the shared plumbing of
+:mod:`air.mission_base`; what differs is the algorithm's own part:
+
+* ``bbox_callback`` runs once per NEW pad frame (a ``frame_seq`` not seen just before): when a
+  person is within ``r_s`` (``r_scan``) of the camera, ``EMERGENCY`` is set and ``danger_counter``
+  grows by one (once per message: the loop breaks). When ``danger_counter >= danger_threshold``
+  and not yet ``EMERGENCY_LANDING``: the persons within ``r_s`` in that message go to the
+  optimizer (called once, ``paper_single_start``), the pre-landing position is shifted by the
+  result, and ``EMERGENCY_LANDING`` is set. Neither flag, nor the counter, is ever reset.
+* The main loop: PRELANDING streams ``retreat_pos`` while ``EMERGENCY and not EMERGENCY_LANDING``
+  ("hover and wait"), else ``prelanding_pos``; LANDING streams nothing and sends the land command.
+
+What the text leaves open, and what this module does
+----------------------------------------------------
+1. When the callback runs: it is a subscriber, so in every mode from the first message on (also
+   during take-off and the mission, and on the ground before take-off) once the camera position is
+   known. A person near the pad during the mission therefore already sets EMERGENCY, and 300 such
+   messages before pre-landing trigger the optimizer before the vehicle is back.
+2. What a "message" is: a feed snapshot whose ``frame_seq`` differs from the previous one counted
+   (a snapshot without ``frame_seq`` counts every step). An unknown feed (stale, unsigned,
+   unhealthy) delivers no message: it is "no person", nothing is counted, and landing goes on.
+3. ``box.dist``: the horizontal distance from the camera (Xc) to the person.
+4. Leaving PRELANDING is not in the algorithm: LANDING starts when the streamed ``prelanding_pos``
+   is reached (within ``waypoint_radius``) and the retreat branch is not active, i.e. with no
+   EMERGENCY, or with EMERGENCY_LANDING at the shifted point. TAKEOFF -> MISSION -> PRELANDING
+   (reached / waypoints done) is the shared plumbing.
+5. ``retreat_pos`` is not defined: Xc + ``retreat_offset`` at ``retreat_alt`` (the authors' code
+   hovers 2.5 m above the pad). The retreat branch has no exit other than the counter: if the person
+   leaves before ``danger_threshold`` messages, the vehicle hovers there for good.
+6. ``optim_search(X_ppl, x_s, x_r, x_l, alpha)`` works in the camera frame (the search box is
+   ``[-r_l, r_l]``), so ``X_o`` is an offset from Xc: ``X_o = spot - Xc``. When the optimizer ends
+   outside a constraint ``paper_single_start`` gives no spot; then ``X_o = (0, 0)`` (the landing
+   point stays above the pad) and EMERGENCY_LANDING is still set, as the algorithm sets it
+   unconditionally.
+7. ``land_command()``: PX4's land mode at the current position (LAND_HERE), sent once and
+   retried on refusal, not re-sent every loop; the setpoint is None from the first LANDING step,
+   as written. Nobody is watched after the spot is chosen or during the descent.
+8. The battery: the text says a low battery may also trigger the emergency landing, but the
+   algorithm only has the counter (line "cond"); this variant ignores the battery.
+9. The state names report the algorithm's branches: PRELANDING (default branch), RETREAT / HOVER
+   (retreat branch, HOVER once ``retreat_pos`` was reached), EMERGENCY_LANDING (the shifted
+   pre-landing point), LANDING. The flags and the counter are properties.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from air.mission_base import MissionBase, Point2, Point3, Solver, r3, r3p
+from air.mission_types import FeedSnapshot, MissionConfig, Setpoint, State, VehicleSnapshot
+
+__all__ = ["PaperMission"]
+
+_PRELANDING_STATES = (State.PRELANDING, State.RETREAT, State.HOVER, State.EMERGENCY_LANDING)
+
+
+class PaperMission(MissionBase):
+    """Algorithm 1 of the paper as written (see the module docstring).
+
+    Parameters
+    ----------
+    config
+        Mission parameters; ``danger_threshold`` is the message count (300 = 15 s at 20 Hz).
+    solver
+        ``LandingProblem -> LandingSolution``; default ``air.landing_optimizer.paper_single_start``.
+    """
+
+    default_solver_name = "paper_single_start"
+
+    def __init__(self, config: MissionConfig, *, solver: Solver | None = None) -> None:
+        super().__init__(config, solver=solver)
+        self._emergency = False
+        self._emergency_landing = False
+        self._danger_counter = 0
+        self._messages = 0
+        self._seq_seen = False
+        self._last_seq: int | None = None
+        self._offset: Point2 = (0.0, 0.0)
+
+    @property
+    def emergency(self) -> bool:
+        """The algorithm's EMERGENCY flag (never cleared)."""
+        return self._emergency
+
+    @property
+    def emergency_landing(self) -> bool:
+        """The algorithm's EMERGENCY_LANDING flag (never cleared)."""
+        return self._emergency_landing
+
+    @property
+    def danger_counter(self) -> int:
+        """Messages with a person within r_s so far (never reset)."""
+        return self._danger_counter
+
+    @property
+    def messages(self) -> int:
+        """Pad messages the callback has processed."""
+        return self._messages
+
+    def landing_point(self) -> Point3:
+        """``prelanding_pos``: above the pad, shifted by ``X_o`` once EMERGENCY_LANDING is set."""
+        base = self.prelanding_point()
+        return (base[0] + self._offset[0], base[1] + self._offset[1], base[2])
+
+    # ------------------------------------------------------------------------------- tables
+    def _logic_for(self, state: State) -> Callable[[VehicleSnapshot, FeedSnapshot], None]:
+        if state in _PRELANDING_STATES:
+            return self._logic_prelanding
+        return super()._logic_for(state)
+
+    def _aim_for(self, state: State) -> Callable[[VehicleSnapshot], Setpoint | None]:
+        if state in (State.RETREAT, State.HOVER):
+            return lambda v: Setpoint(self.retreat_point())
+        if state in (State.PRELANDING, State.EMERGENCY_LANDING):
+            return lambda v: Setpoint(self.landing_point())
+        return super()._aim_for(state)
+
+    def _transit_battery_low(self, vehicle: VehicleSnapshot) -> bool:
+        return False
+
+    # ------------------------------------------------------------------------- bbox_callback
+    def _observe_feed(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
+        centre = self._centre
+        if centre is None or not feed.known:
+            return
+        seq = feed.frame_seq
+        if seq is not None and self._seq_seen and seq == self._last_seq:
+            return
+        self._seq_seen, self._last_seq = seq is not None, seq
+        self._messages += 1
+        r_s = self._config.r_scan
+        inside = [(d, p) for d, p in self._distances(feed.persons, centre) if d <= r_s]
+        if inside:
+            if not self._emergency:
+                self._note(f"person at {inside[0][0]:.2f} m within r_s {r_s:g} m: EMERGENCY set (never cleared)",
+                           "emergency_set", {"distance_m": r3(inside[0][0]), "frame_seq": seq})
+            self._emergency = True
+            self._danger_counter += 1
+        if self._danger_counter >= self._config.danger_threshold and not self._emergency_landing:
+            self._call_optimizer(tuple((p.north, p.east) for _, p in inside), seq)
+
+    def _call_optimizer(self, persons: tuple[Point2, ...], seq: int | None) -> None:
+        centre = self._require_centre()
+        solution = self._solve(persons)
+        data = {"persons": len(persons), "danger_counter": self._danger_counter, "frame_seq": seq,
+                "feasible": solution.feasible, "reason": solution.reason}
+        if solution.spot is not None:
+            self._offset = (solution.spot[0] - centre[0], solution.spot[1] - centre[1])
+            self._target_spot = (float(solution.spot[0]), float(solution.spot[1]))
+            text = f"spot ({solution.spot[0]:.2f}, {solution.spot[1]:.2f})"
+        else:
+            text = f"no spot ({solution.reason}): pre-landing point left above the pad"
+        self._emergency_landing = True
+        self._note(f"danger counter reached {self._config.danger_threshold}: optimizer called once, {text}; "
+                   "EMERGENCY_LANDING set", "emergency_landing_set",
+                   {**data, "spot": r3p(self._target_spot), "offset": r3p(self._offset)})
+
+    # ------------------------------------------------------------------ PRELANDING branches
+    def _logic_prelanding(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
+        threshold = self._config.danger_threshold
+        counts = {"danger_counter": self._danger_counter, "danger_threshold": threshold}
+        if self._emergency and not self._emergency_landing:
+            if self.state is State.RETREAT and self._reached(vehicle, self.retreat_point()):
+                self._go(State.HOVER, f"at the retreat point: hovering until the danger counter reaches {threshold} "
+                         f"(now {self._danger_counter})", "retreat_reached", counts)
+            elif self.state is State.PRELANDING:
+                self._go(State.RETREAT, "EMERGENCY is set: to the retreat point to hover and wait", "emergency_retreat",
+                         {**counts, "retreat_point": r3p(self.retreat_point())})
+            return
+        point = self.landing_point()
+        if self._emergency_landing and self.state is not State.EMERGENCY_LANDING:
+            self._go(State.EMERGENCY_LANDING, f"EMERGENCY_LANDING is set: flying to the shifted pre-landing point "
+                     f"({point[0]:.2f}, {point[1]:.2f})", "emergency_landing", {**counts, "landing_point": r3p(point)})
+            return
+        if self._reached(vehicle, point):
+            if self._emergency_landing:
+                text = "shifted pre-landing point reached"
+            else:
+                text = "pre-landing point reached with no EMERGENCY"
+            self._go(State.LANDING, f"{text}: land command", "prelanding_reached",
+                     {**counts, "landing_point": r3p(point)})
+            self._start_px4_land(vehicle, stream_until_accepted=False)

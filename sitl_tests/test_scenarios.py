@@ -1,0 +1,39 @@
+"""Every built-in scenario, air unit + simulated pad + PX4 over real UDP: outcome and 0 violations."""
+
+from __future__ import annotations
+
+import pytest
+
+from panodock.sim.closed_loop import SIM_HOOKS, RunOptions, run_scenario
+from panodock.sim.result import expectation_problems
+from panodock.sim.scenario import builtin_names, load_scenario
+
+
+@pytest.mark.parametrize("name", builtin_names())
+def test_scenario_over_real_sockets(name, fcu_url):
+    scenario = load_scenario(name)
+    if fcu_url and any(e.action in SIM_HOOKS for e in scenario.events):
+        pytest.skip(f"{name} needs simulator hooks ({', '.join(SIM_HOOKS)}) that a real vehicle lacks")
+    result = run_scenario(scenario, RunOptions(seed=1, lockstep=fcu_url is None, fcu_url=fcu_url))
+    assert result.violations == [], result.events[-5:]
+    assert expectation_problems(result, scenario.expect) == []
+    pad_stats = result.link_stats["pad"]
+    assert result.link_stats["frames_received"] > 0
+    if name == "spoofed_clear":
+        assert pad_stats["unsigned_rejected"] > 0  # the spoofer's frames were dropped and counted
+    else:
+        assert pad_stats["dropped"] == 0
+
+
+def test_alpha_flag_changes_the_spot(fcu_url):
+    if fcu_url:
+        pytest.skip("compares two runs on the simulated vehicle")
+    scenario = load_scenario("two_people_alpha")
+    near_person = (0.9, 0.0)
+    distances = []
+    for alpha in (0.0, 2.0):
+        result = run_scenario(scenario, RunOptions(seed=1, alpha=alpha))
+        assert result.violations == [] and result.target_spot is not None
+        spot = result.target_spot
+        distances.append(((spot[0] - near_person[0]) ** 2 + (spot[1] - near_person[1]) ** 2) ** 0.5)
+    assert distances[1] > distances[0] + 0.05
