@@ -26,6 +26,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="mission waypoints: CSV of north,east,down offsets from the pad, or a QGC .plan")
     p.add_argument("--log", type=Path, default=Path("air_events.jsonl"), help="event log (JSON lines)")
     p.add_argument("--sysid", type=int, default=None, help="MAVLink system id of the companion (default PDA_SYSID)")
+    p.add_argument("--setpoint-times", type=Path, default=None,
+                   help="diagnostics: write the monotonic send time of every setpoint to this file at exit")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -64,11 +66,14 @@ def run(args: argparse.Namespace) -> int:
 
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
+    companion.streamer.record_times = args.setpoint_times is not None
     companion.start_links()
     try:
         result = companion.run()
     finally:
         companion.shutdown()
+        if args.setpoint_times is not None:
+            args.setpoint_times.write_text("".join(f"{t:.6f}\n" for t in companion.streamer.sent_times))
         fcu.close()
         pad.close()
     if result.problems:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import threading
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -94,6 +95,7 @@ class Companion:
     def start_links(self) -> None:
         self.vehicle.start()
         self.feed.start()
+        self.log.write({"t": self.clock.now(), "event": "links_started", "monotonic": time.monotonic()})
 
     def preflight(self, *, connect_timeout_s: float = 10.0) -> list[str]:
         """Connect to PX4, read its parameters and check the configuration: the problems found."""
@@ -205,7 +207,7 @@ class Companion:
     def shutdown(self) -> None:
         """Leave the vehicle in a safe state: Hold if we are flying it in OFFBOARD; then stop."""
         snap = self.vehicle.snapshot()
-        ours = self.mission is not None and self.mission.outcome is None
+        ours = self.mission is not None and self.mission.outcome not in ("landed", "pilot", "aborted")
         if ours and snap.armed and snap.main_mode == PX4_MAIN_OFFBOARD and snap.landed_state != 1:
             self.vehicle.submit_command(mavlink.MAV_CMD_DO_SET_MODE,
                                         (1.0, float(PX4_MAIN_AUTO), float(PX4_SUB_LOITER)))

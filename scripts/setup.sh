@@ -16,3 +16,6 @@ if [ ! -f "$stamp" ]; then
   rm -f .venv/.panodock-*
   touch "$stamp"
 fi
+# Byte-compile once, so that units start fast even where PYTHONDONTWRITEBYTECODE is set
+# (the generated dialect module is large: compiling it at every start costs ~0.5 s and ~70 MB).
+.venv/bin/python -m compileall -q panodock air ground mavlink_dialect >/dev/null

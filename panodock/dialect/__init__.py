@@ -12,14 +12,19 @@ import sys
 
 os.environ["MAVLINK20"] = "1"  # before pymavlink.mavutil is first imported
 
-from pymavlink import mavutil  # noqa: E402
-from pymavlink.dialects import v20  # noqa: E402
+from pymavlink.dialects import v20  # noqa: E402  (a small package; does not load mavutil)
 
 from panodock.dialect import panodock as mavlink  # noqa: E402
 
 DIALECT_NAME = "panodock"
 sys.modules.setdefault(f"pymavlink.dialects.v20.{DIALECT_NAME}", mavlink)
 setattr(v20, DIALECT_NAME, mavlink)
+# mavutil loads the dialect named here when it is first imported (its default, 'all', costs tens
+# of MB and is not what we speak); ours is already registered, so nothing is generated.
+if "pymavlink.mavutil" not in sys.modules:
+    os.environ["MAVLINK_DIALECT"] = DIALECT_NAME
+from pymavlink import mavutil  # noqa: E402
+
 mavutil.set_dialect(DIALECT_NAME)
 
 MSG_ID_PERSONS = mavlink.MAVLINK_MSG_ID_PANODOCK_PERSONS
