@@ -12,7 +12,7 @@ TARGETS = {
     "landing": "air.bench_landing:run",
     "air": "air.bench_air:run",
     "render": "ground.synth.bench:run",
-    "sim": "panodock.sim.bench_sim:run",
+    "pipeline": "ground.bench_pipeline:run",
 }
 
 
