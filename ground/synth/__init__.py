@@ -1,0 +1,1 @@
+"""Synthetic panoramic scenes: fisheye views of people around the pad, with their labels."""

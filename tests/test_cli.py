@@ -1,0 +1,52 @@
+"""The ``panodock`` umbrella: --help on every subcommand; bad arguments give one line and exit 2."""
+
+from __future__ import annotations
+
+import argparse
+
+import pytest
+
+from panodock.cli import build_parser, main
+
+
+def _commands(parser: argparse.ArgumentParser, prefix=()):
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                yield prefix + (name,)
+                yield from _commands(sub, prefix + (name,))
+
+
+COMMANDS = sorted(set(_commands(build_parser())))
+
+
+def test_the_expected_commands_exist():
+    names = {c[0] for c in COMMANDS}
+    assert {"params", "keygen", "dialect", "bench", "sim", "air"} <= names
+    assert ("sim", "vehicle") in COMMANDS and ("params", "set") in COMMANDS
+
+
+@pytest.mark.parametrize("command", COMMANDS, ids=" ".join)
+def test_every_subcommand_has_help(command, capsys):
+    with pytest.raises(SystemExit) as done:
+        main([*command, "--help"])
+    assert done.value.code == 0
+    assert "usage:" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("argv", [["nope"], ["params", "set", "--unit", "air"], ["bench", "warp"],
+                                  ["sim", "--seed", "x"], ["params", "list", "--unit", "moon"]])
+def test_bad_arguments_exit_2_with_one_line(argv, capsys):
+    with pytest.raises(SystemExit) as done:
+        main(argv)
+    assert done.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("panodock") and "error:" in err[0]
+
+
+def test_user_errors_are_one_line(tmp_path, capsys):
+    assert main(["params", "set", "--unit", "air", "--file", str(tmp_path / "a.json"), "PDA_R_SCAN", "99"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["panodock params: error: PDA_R_SCAN: 99 outside the allowed range [0.5, 12] m"]
+    assert main(["sim", "--scenario", str(tmp_path / "none.json")]) == 2
+    assert "no such scenario" in capsys.readouterr().err
