@@ -50,3 +50,20 @@ def test_user_errors_are_one_line(tmp_path, capsys):
     assert err == ["panodock params: error: PDA_R_SCAN: 99 outside the allowed range [0.5, 12] m"]
     assert main(["sim", "--scenario", str(tmp_path / "none.json")]) == 2
     assert "no such scenario" in capsys.readouterr().err
+
+
+def test_record_saves_timestamped_frames_from_a_video(tmp_path, capsys):
+    import json
+
+    import cv2
+    import numpy as np
+
+    video = tmp_path / "pad.avi"
+    writer = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"MJPG"), 10.0, (64, 64))
+    for k in range(12):
+        writer.write(np.full((64, 64, 3), k * 20, np.uint8))
+    writer.release()
+    assert main(["record", "--source", str(video), "--out", str(tmp_path / "rec"), "--every", "3"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["frames"] == 4
+    assert summary["first_t"] == 0.0 and abs(summary["last_t"] - 0.9) < 1e-6

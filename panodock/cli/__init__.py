@@ -20,6 +20,7 @@ SUBCOMMANDS = (
     "panodock.cli.sim_cmd",
     "panodock.cli.air_cmd",
     "panodock.cli.synth_cmd",
+    "panodock.cli.record_cmd",
     "panodock.cli.ground_cmds",
     "panodock.cli.ground_cmd",
 )
