@@ -37,6 +37,8 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import minimize
 
+from panodock.checks import finite as _as_finite
+
 FloatArray = NDArray[np.float64]
 
 FEASIBILITY_TOL_M = 1e-6
@@ -117,18 +119,6 @@ def _as_point(value: Any, what: str) -> tuple[float, float]:
         raise ValueError(f"{what} must have 2 coordinates (north, east), got {len(pair)}")
     north, east = (_as_finite(v, what) for v in pair)
     return (north, east)
-
-
-def _as_finite(value: Any, what: str) -> float:
-    if isinstance(value, (str, bytes, bool)):
-        raise ValueError(f"{what} must be a number, got {value!r}")
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{what} must be a number, got {value!r}") from None
-    if not math.isfinite(number):
-        raise ValueError(f"{what} must be finite, got {number}")
-    return number
 
 
 def _as_non_negative(value: Any, what: str) -> float:

@@ -20,6 +20,8 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
+from panodock.checks import finite as _finite
+
 MAIN_MODE_AUTO = 4
 MAIN_MODE_OFFBOARD = 6
 SUB_MODE_AUTO_LAND = 6
@@ -29,18 +31,6 @@ LANDED_ON_GROUND = 1
 LANDED_IN_AIR = 2
 LANDED_TAKEOFF = 3
 LANDED_LANDING = 4
-
-
-def _finite(value: Any, what: str) -> float:
-    if isinstance(value, (bool, str, bytes)):
-        raise ValueError(f"{what} must be a number, got {value!r}")
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{what} must be a number, got {value!r}") from None
-    if not math.isfinite(number):
-        raise ValueError(f"{what} must be finite, got {number}")
-    return number
 
 
 def _vector(value: Any, size: int, what: str) -> tuple[float, ...]:

@@ -14,7 +14,7 @@ import threading
 from dataclasses import dataclass
 
 from air.mission_types import FeedSnapshot, Person
-from panodock.clock import Clock, RealClock
+from panodock.clock import Clock, PeriodicTask, RealClock
 from panodock.dialect import mavlink
 from panodock.link import MavLink
 from panodock.persons_codec import FrameAssembler, PersonsFrame
@@ -81,18 +81,14 @@ class PadFeed:
         self._frame_at: float | None = None
         self._status: PadStatus | None = None
         self._lock = threading.Lock()
-        self._stop = threading.Event()
-        self._poll_period = poll_period_s
-        self._thread = threading.Thread(target=self._run, name="pad-feed", daemon=True)
+        self._poller = PeriodicTask(self._poll_once, poll_period_s, clock=self.clock, name="pad-feed")
 
     def start(self) -> PadFeed:
-        self._thread.start()
+        self._poller.start()
         return self
 
     def stop(self) -> None:
-        self._stop.set()
-        if self._thread.is_alive():
-            self._thread.join(timeout=2.0)
+        self._poller.stop()
 
     def snapshot(self, now: float | None = None) -> FeedSnapshot:
         now = self.clock.now() if now is None else now
@@ -122,16 +118,10 @@ class PadFeed:
             self._frame, self._frame_at = frame, now
             self.frames_received += 1
 
-    def _run(self) -> None:
-        self.clock.register()
-        try:
-            while not self._stop.is_set() and not getattr(self.clock, "stopped", False):
-                now = self.clock.now()
-                for msg in self.link.poll():
-                    self.handle(msg, now)
-                self.clock.sleep(self._poll_period)
-        finally:
-            self.clock.unregister()
+    def _poll_once(self) -> None:
+        now = self.clock.now()
+        for msg in self.link.poll():
+            self.handle(msg, now)
 
 
 def _seq_older(a: int, b: int) -> bool:

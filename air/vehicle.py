@@ -12,9 +12,9 @@ import threading
 from dataclasses import dataclass
 
 from air.mission_types import Setpoint, VehicleSnapshot
-from panodock.clock import Clock, RealClock
+from panodock.clock import Clock, PeriodicTask, RealClock
 from panodock.dialect import mavlink
-from panodock.link import MavLink, PeriodicSender, heartbeat_sender
+from panodock.link import MavLink, heartbeat_sender
 from panodock.params.protocol import ParamProtocol
 from panodock.params.wire import decode_param_id, decode_value
 
@@ -90,11 +90,10 @@ class Px4Vehicle:
         self.target_component = target_component
         self._hb_timeout = heartbeat_timeout_s
         self._params_server = param_protocol
-        self._poll_period = poll_period_s
         self._lock = threading.Lock()
         self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, name="px4-receive", daemon=True)
-        self._heartbeat: PeriodicSender | None = None
+        self._receiver = PeriodicTask(self._receive_once, poll_period_s, clock=self.clock, name="px4-receive")
+        self._heartbeat: PeriodicTask | None = None
         self._pending: dict[int, _PendingCommand] = {}
         self._px4_params: dict[str, float | int] = {}
         self._started_at = self.clock.now()
@@ -115,15 +114,14 @@ class Px4Vehicle:
     def start(self) -> Px4Vehicle:
         self._heartbeat = heartbeat_sender(self.link, mav_type=mavlink.MAV_TYPE_ONBOARD_CONTROLLER,
                                            clock=self.clock)
-        self._thread.start()
+        self._receiver.start()
         return self
 
     def stop(self) -> None:
         self._stop.set()
         if self._heartbeat is not None:
             self._heartbeat.stop()
-        if self._thread.is_alive():
-            self._thread.join(timeout=2.0)
+        self._receiver.stop()
 
     # -- state -----------------------------------------------------------------------------
     def connected(self, now: float | None = None) -> bool:
@@ -212,17 +210,11 @@ class Px4Vehicle:
             self.submit_command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, (float(msg_id), 1e6 / hz))
 
     # -- receive loop --------------------------------------------------------------------------
-    def _run(self) -> None:
-        self.clock.register()
-        try:
-            while not self._stopped():
-                now = self.clock.now()
-                for msg in self.link.poll():
-                    self._handle(msg, now)
-                self._service_commands(now)
-                self.clock.sleep(self._poll_period)
-        finally:
-            self.clock.unregister()
+    def _receive_once(self) -> None:
+        now = self.clock.now()
+        for msg in self.link.poll():
+            self._handle(msg, now)
+        self._service_commands(now)
 
     def _handle(self, msg, now: float) -> None:
         kind = msg.get_type()
@@ -293,7 +285,7 @@ class SetpointStreamer:
         self._setpoint: Setpoint | None = None
         self.sent_times: list[float] = []
         self.record_times = False
-        self._sender = PeriodicSender(self._tick, 1.0 / rate_hz, clock=vehicle.clock, name="setpoints")
+        self._sender = PeriodicTask(self._tick, 1.0 / rate_hz, clock=vehicle.clock, name="setpoints")
 
     @property
     def setpoint(self) -> Setpoint | None:

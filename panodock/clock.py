@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Callable
 from typing import Protocol
 
 
@@ -119,3 +120,42 @@ class LockstepClock:
 
 class SimulationTimeout(RuntimeError):
     """A lockstep run reached its ``max_time``."""
+
+
+class PeriodicTask:
+    """Calls ``body()`` every ``period_s`` on its own thread, on the given clock, until stopped.
+
+    The schedule is fixed (a late call does not shift the ones after it). The thread is a
+    registered participant of a :class:`LockstepClock`, so ``body`` must not block.
+    """
+
+    def __init__(self, body: Callable[[], None], period_s: float, *, clock: Clock | None = None,
+                 name: str = "periodic-task") -> None:
+        if period_s <= 0:
+            raise ValueError(f"period must be > 0 s, got {period_s}")
+        self._body = body
+        self._period = period_s
+        self._clock = clock or RealClock()
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name=name, daemon=True)
+
+    def start(self) -> PeriodicTask:
+        self._thread.start()
+        return self
+
+    def _run(self) -> None:
+        clock = self._clock
+        clock.register()
+        try:
+            next_t = clock.now()
+            while not self._stop.is_set() and not getattr(clock, "stopped", False):
+                self._body()
+                next_t += self._period
+                clock.sleep_until(next_t)
+        finally:
+            clock.unregister()
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread.is_alive() and self._thread is not threading.current_thread():
+            self._thread.join(timeout=2.0)

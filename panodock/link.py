@@ -15,7 +15,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from panodock.clock import Clock, RealClock
+from panodock.clock import Clock, PeriodicTask
 from panodock.dialect import mavlink, mavutil
 from panodock.signing import SigningConfig
 
@@ -180,45 +180,13 @@ class MavLink:
         self.close()
 
 
-class PeriodicSender:
-    """Calls ``send()`` every ``period_s`` on its own thread, on the given clock, until stopped."""
-
-    def __init__(self, send: Callable[[], None], period_s: float, *, clock: Clock | None = None,
-                 name: str = "periodic-sender") -> None:
-        self._send = send
-        self._period = period_s
-        self._clock = clock or RealClock()
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, name=name, daemon=True)
-
-    def start(self) -> PeriodicSender:
-        self._thread.start()
-        return self
-
-    def _run(self) -> None:
-        self._clock.register()
-        try:
-            next_t = self._clock.now()
-            while not self._stop.is_set() and not getattr(self._clock, "stopped", False):
-                self._send()
-                next_t += self._period
-                self._clock.sleep_until(next_t)
-        finally:
-            self._clock.unregister()
-
-    def stop(self) -> None:
-        self._stop.set()
-        if self._thread.is_alive() and self._thread is not threading.current_thread():
-            self._thread.join(timeout=2.0)
-
-
 def heartbeat_sender(link: MavLink, *, mav_type: int, autopilot: int = mavlink.MAV_AUTOPILOT_INVALID,
                      clock: Clock | None = None, period_s: float = 1.0,
-                     status: Callable[[], int] | None = None) -> PeriodicSender:
+                     status: Callable[[], int] | None = None) -> PeriodicTask:
     """A started 1 Hz HEARTBEAT sender for ``link`` (``status`` gives MAV_STATE, default ACTIVE)."""
 
     def send() -> None:
         state = status() if status else mavlink.MAV_STATE_ACTIVE
         link.send(mavlink.MAVLink_heartbeat_message(mav_type, autopilot, 0, 0, state, 3))
 
-    return PeriodicSender(send, period_s, clock=clock, name=f"heartbeat-{link.url}").start()
+    return PeriodicTask(send, period_s, clock=clock, name=f"heartbeat-{link.url}").start()

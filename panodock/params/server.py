@@ -6,11 +6,9 @@ server is for a link that carries nothing else (for example a GCS link of the gr
 
 from __future__ import annotations
 
-import threading
-
-from panodock.clock import Clock, RealClock
+from panodock.clock import Clock, PeriodicTask, RealClock
 from panodock.dialect import mavlink
-from panodock.link import MavLink, PeriodicSender, heartbeat_sender
+from panodock.link import MavLink, heartbeat_sender
 from panodock.params.protocol import ParamProtocol
 from panodock.params.store import ParamStore
 
@@ -23,29 +21,20 @@ class ParamServer:
                                       component_id=link.source_component)
         self._clock = clock or RealClock()
         self._mav_type = mav_type
-        self._period = poll_period_s
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, name="param-server", daemon=True)
-        self._heartbeat: PeriodicSender | None = None
+        self._poller = PeriodicTask(self._serve_once, poll_period_s, clock=self._clock, name="param-server")
+        self._heartbeat: PeriodicTask | None = None
 
     def start(self) -> ParamServer:
         self._heartbeat = heartbeat_sender(self.link, mav_type=self._mav_type, clock=self._clock)
-        self._thread.start()
+        self._poller.start()
         return self
 
-    def _run(self) -> None:
-        self._clock.register()
-        try:
-            while not self._stop.is_set():
-                for msg in self.link.poll():
-                    for reply in self.protocol.handle(msg):
-                        self.link.send(reply)
-                self._clock.sleep(self._period)
-        finally:
-            self._clock.unregister()
+    def _serve_once(self) -> None:
+        for msg in self.link.poll():
+            for reply in self.protocol.handle(msg):
+                self.link.send(reply)
 
     def stop(self) -> None:
-        self._stop.set()
+        self._poller.stop()
         if self._heartbeat is not None:
             self._heartbeat.stop()
-        self._thread.join(timeout=2.0)
