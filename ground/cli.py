@@ -1,0 +1,134 @@
+"""``panodock ground`` / ``panodock-ground``: run the pad's perception pipeline and broadcast it.
+
+    panodock ground --source /dev/video0 --weights yolov7-tiny.onnx --link /dev/ttyUSB0:57600 --key pad.key
+    panodock ground --source synthetic:3 --link udpout:127.0.0.1:14600 --key pad.key   # oracle detector
+    panodock ground --source rtsp://cam/stream --weights best.pt --backend tensorrt --mqtt mqtt://fleet:1883
+
+Sources: ``/dev/videoN`` or ``N`` (V4L2), a video file, ``rtsp://``/``http://`` streams, a folder of
+images (or a recording folder), ``synthetic[:SEED]`` (the renderer; without ``--weights`` its labels
+are the detections, flagged SIMULATED in the status). Every processed frame goes out as
+PANODOCK_PERSONS (an empty frame too), PANODOCK_PAD_STATUS at 1 Hz and whenever the health changes;
+the ground parameters (PDG_*) are served over MAVLink on the same link (and on ``--gcs`` if given).
+Without a detector or distance model the pad still runs and says so: its status is unhealthy.
+
+MQTT topics (``--mqtt``): ``panodock/<pad>/status`` (retained, last will "offline"),
+``panodock/<pad>/persons``, ``panodock/<pad>/landing_state``. Stops on SIGINT/SIGTERM.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import signal
+import sys
+from pathlib import Path
+
+DEFAULT_PARAMS = Path("~/.config/panodock/ground_params.json")
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--source", default="synthetic", help="camera: /dev/videoN, N, file, rtsp://..., folder, synthetic[:SEED]")
+    p.add_argument("--link", default="udpout:127.0.0.1:14600",
+                   help="MAVLink URL of the pad link (udpout:, udpin:, tcp:, /dev/ttyX:BAUD; 'none' = no link)")
+    p.add_argument("--key", type=Path, default=None, help="32-byte signing key file of the pad link")
+    p.add_argument("--gcs", default=None, help="extra MAVLink URL serving only the parameters (e.g. udpin:0.0.0.0:14650)")
+    p.add_argument("--params", type=Path, default=None, help=f"parameter file (default {DEFAULT_PARAMS})")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="set a parameter for this run (not saved), e.g. --set PDG_PUB_RATE=20")
+    p.add_argument("--detector", choices=("auto", "yolo", "oracle", "none"), default="auto",
+                   help="auto: yolo with --weights, the oracle on the synthetic source, else none")
+    p.add_argument("--weights", type=Path, default=None, help="detector weights (.pt/.safetensors/.npz) or .onnx")
+    p.add_argument("--backend", choices=("torch", "onnx", "tensorrt"), default="onnx", help="inference backend")
+    p.add_argument("--device", default="cpu", help="torch device (cpu, cuda)")
+    p.add_argument("--threads", type=int, default=None, help="inference threads")
+    p.add_argument("--distance-model", type=Path, default=None, help="distance model .json (default: the shipped one)")
+    p.add_argument("--calibration", type=Path, default=None, help="fisheye calibration JSON")
+    p.add_argument("--mqtt", default=None, help="MQTT broker, mqtt://HOST[:PORT]")
+    p.add_argument("--video", type=Path, default=None, help="write an annotated video here (.mp4 or .avi)")
+    p.add_argument("--trajectory", type=Path, default=None, help="write the tracked persons as t,id,x,y CSV here")
+    p.add_argument("--fps", type=float, default=None, help="frame rate of folder and synthetic sources")
+    p.add_argument("--size", default=None, help="frame size WxH to ask the camera (or render) for")
+    p.add_argument("--no-realtime", action="store_true", help="read files/folders as fast as possible")
+    p.add_argument("--oracle-miss-rate", type=float, default=0.0, help="oracle: chance to miss a person per frame")
+    p.add_argument("--duration", type=float, default=None, help="stop after this many seconds")
+    p.add_argument("--max-frames", type=int, default=None, help="stop after this many processed frames")
+    p.add_argument("--seed", type=int, default=0, help="random seed of the oracle detector")
+
+
+def _size(text: str | None) -> tuple[int, int] | None:
+    if text is None:
+        return None
+    try:
+        w, _, h = text.lower().partition("x")
+        return int(w), int(h or w)
+    except ValueError:
+        raise ValueError(f"--size must be WxH, got {text!r}") from None
+
+
+def run(args: argparse.Namespace) -> int:
+    from ground.parameters import GROUND_COMPONENT_ID, GROUND_PARAMS
+    from ground.pipeline.build import BuildError, GroundConfig, build_pipeline
+    from panodock.link import LinkError, MavLink
+    from panodock.params import ParamError, ParamStore
+    from panodock.params.server import ParamServer
+    from panodock.signing import KeyFileError, load_key
+
+    store, report = ParamStore.open(GROUND_PARAMS, args.params or DEFAULT_PARAMS.expanduser())
+    for problem in report.problems:
+        print(f"warning: {problem}", file=sys.stderr)
+    gcs = None
+    try:
+        for item in args.set:
+            name, sep, value = item.partition("=")
+            if not sep:
+                raise ValueError(f"--set wants NAME=VALUE, got {item!r}")
+            store.set(name.strip().upper(), value, persist=False)
+        key = load_key(args.key) if args.key is not None else None
+        config = GroundConfig(
+            source=args.source, link_url=None if args.link == "none" else args.link, key=key,
+            detector=args.detector, weights=args.weights, backend=args.backend, device=args.device,
+            threads=args.threads, distance_model=args.distance_model, calibration=args.calibration,
+            mqtt_url=args.mqtt, video=args.video, trajectory=args.trajectory, realtime=not args.no_realtime,
+            fps=args.fps, size=_size(args.size), oracle_miss_rate=args.oracle_miss_rate, seed=args.seed)
+        pipeline = build_pipeline(config, store)
+        if args.gcs:
+            gcs = ParamServer(MavLink(args.gcs, source_system=int(store.get("PDG_SYSID")),
+                                      source_component=GROUND_COMPONENT_ID), store).start()
+    except (ParamError, KeyFileError, BuildError, LinkError, ValueError) as exc:
+        print(f"panodock ground: error: {exc}", file=sys.stderr)
+        return 2
+    for problem in pipeline.parts.problems:
+        print(f"warning: {problem}", file=sys.stderr)
+    stop = {"now": False}
+
+    def on_signal(_signum: int, _frame: object) -> None:
+        stop["now"] = True
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    try:
+        stats = pipeline.run(duration_s=args.duration, max_frames=args.max_frames, stop_requested=lambda: stop["now"])
+    finally:
+        if gcs is not None:
+            gcs.stop()
+        if pipeline.parts.mqtt is not None:
+            pipeline.parts.mqtt.stop()
+        if pipeline.parts.link is not None:
+            pipeline.parts.link.close()
+    summary = stats.as_dict()
+    b = pipeline.parts.broadcaster
+    if b is not None:
+        summary.update(frames_sent=b.frames_sent, frames_skipped=b.frames_skipped)
+    print(json.dumps(summary))
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="panodock-ground", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_arguments(parser)
+    return run(parser.parse_args(argv))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

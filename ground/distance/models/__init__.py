@@ -1,0 +1,1 @@
+"""Trained distance models shipped with the package (XGBoost JSON + metadata sidecars)."""

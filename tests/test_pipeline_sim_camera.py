@@ -1,0 +1,55 @@
+"""The closed loop's camera perception: rendered frames through the pipeline's stages, with the
+interface of PadWorld.perceive, and a lockstep closed-loop run that lands away from a person."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from ground.pipeline.sim_camera import CameraPerception
+from panodock.sim.pad_world import PadWorld
+from panodock.sim.scenario import load_scenario
+
+
+def test_perceive_reports_the_worlds_people_where_they_are():
+    world = PadWorld(load_scenario("two_people_alpha"), seed=1)
+    camera = CameraPerception(world, seed=1, size=(320, 320))
+    for k in range(6):
+        persons = camera.perceive(k / 30)
+    truth = {pid: (n, e) for pid, n, e in world.truth(5 / 30 - world.perception.latency_s)}
+    assert len(persons) == len(truth) == 2
+    assert sorted(p.track_id for p in persons) == [1, 2]
+    for p in persons:  # each reported person is near one true person (the pipeline's own errors)
+        assert min(math.hypot(p.north - n, p.east - e) for n, e in truth.values()) < 0.6
+    assert camera.last is not None and len(camera.last.boxes) == 2
+
+
+def test_a_slower_pipeline_repeats_its_newest_result():
+    world = PadWorld(load_scenario("person_stays"), seed=0)
+    camera = CameraPerception(world, size=(256, 256), rate_hz=10.0)
+    first = camera.perceive(0.0)
+    assert camera.perceive(0.05) is first and camera.last.seq == 0
+    camera.perceive(0.1)
+    assert camera.last.seq == 1
+    with pytest.raises(ValueError):
+        CameraPerception(world, rate_hz=0.0)
+
+
+def test_closed_loop_with_camera_perception_lands_away_from_the_person(monkeypatch):
+    import panodock.sim.lockstep_loop as lockstep
+    from air.mission import Mission
+
+    class CameraWorld(PadWorld):
+        def __init__(self, scenario, *, seed: int = 0) -> None:
+            super().__init__(scenario, seed=seed)
+            self.camera = CameraPerception(self, seed=seed, size=(256, 256), rate_hz=10.0)
+
+        def perceive(self, t: float):
+            return self.camera.perceive(t)
+
+    monkeypatch.setattr(lockstep, "PadWorld", CameraWorld)
+    result = lockstep.run_lockstep(load_scenario("person_stays"), seed=0, mission_factory=Mission)
+    assert result.outcome == "landed" and result.violations == []
+    assert "EMERGENCY_LANDING" in result.states
+    assert result.min_person_distance_at_touchdown >= 0.5  # r_d
