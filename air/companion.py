@@ -13,6 +13,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from air import landing_optimizer  # noqa: F401  (SciPy loads at start-up, not at the first solve in flight)
 from air.mission_types import CommandKind, Decision, MissionConfig
 from air.pad_feed import PadFeed
 from air.parameters import AIR_PARAMS
@@ -46,6 +47,7 @@ def mission_config(values: dict[str, float | int], *, pad_position: tuple[float,
     """The FSM's configuration from the air unit's parameter values."""
     return MissionConfig(
         r_scan=values["PDA_R_SCAN"], r_search=values["PDA_R_SEARCH"], r_danger=values["PDA_R_DANGER"],
+        danger_margin=values["PDA_R_MARGIN"],
         alpha=values["PDA_ALPHA"], hover_timeout_s=values["PDA_HOVER_TMO"],
         clear_dwell_s=values["PDA_CLEAR_DWELL"], takeoff_alt=values["PDA_TKO_ALT"],
         prelanding_alt=values["PDA_PRELAND_ALT"], retreat_alt=values["PDA_RETREAT_ALT"],

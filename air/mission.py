@@ -78,6 +78,8 @@ class Mission(MissionBase):
         super().__init__(config, solver=solver)
         self._clear_since: float | None = None
         self._hover_started: float | None = None
+        self._hover_accum = 0.0  # seconds hovered in earlier retreats of this approach
+        self._watch_radius = config.r_danger
         self._climb_leg: Point3 | None = None
         self._hover_point: Point3 | None = None
         self._resume: State | None = None
@@ -88,10 +90,10 @@ class Mission(MissionBase):
 
     @property
     def hover_time(self) -> float | None:
-        """Seconds since the danger that started the current retreat was seen, or None."""
+        """Seconds hovered with someone in the zone in this approach (all retreats), or None."""
         if self._hover_started is None or self._t is None or self.state not in (State.RETREAT, State.HOVER):
             return None
-        return self._t - self._hover_started
+        return self._hover_accum + self._t - self._hover_started
 
     # ------------------------------------------------------------------------------- tables
     def _logic_for(self, state: State) -> Callable[[VehicleSnapshot, FeedSnapshot], None]:
@@ -186,9 +188,16 @@ class Mission(MissionBase):
             self._plan(feed)
 
     def _plan(self, feed: FeedSnapshot) -> None:
+        cfg = self._config
         persons = tuple((p.north, p.east) for p in feed.persons)
-        solution = self._solve(persons)
-        data: dict[str, Any] = {"persons": len(persons), "reason": solution.reason, "starts": solution.starts}
+        margin = cfg.danger_margin
+        solution = self._solve(persons, r_danger=cfg.r_danger + margin)
+        if margin > 0 and not solution.feasible:  # no room for the margin: keep r_danger itself
+            margin = 0.0
+            solution = self._solve(persons)
+        self._watch_radius = cfg.r_danger + margin / 2
+        data: dict[str, Any] = {"persons": len(persons), "reason": solution.reason, "starts": solution.starts,
+                                "margin_m": margin}
         if solution.feasible and solution.spot is not None:
             self._target_spot = (float(solution.spot[0]), float(solution.spot[1]))
             self._infeasible_reason = None
@@ -218,6 +227,11 @@ class Mission(MissionBase):
                 self._enter_emergency(vehicle, feed, f"person at {nearest:.2f} m within r_scan "
                                       f"{self._config.r_scan:g} m and battery low ({battery_text(vehicle)}): "
                                       "emergency landing without hovering", "person_in_zone_battery_low", data)
+            elif self._hover_accum > self._config.hover_timeout_s:
+                self._enter_emergency(vehicle, feed, f"person at {nearest:.2f} m within r_scan "
+                                      f"{self._config.r_scan:g} m again after hovering {self._hover_accum:.2f} s "
+                                      f"in all (timeout {self._config.hover_timeout_s:g} s): emergency landing",
+                                      "hover_timeout", {**data, "hovered_s": r3(self._hover_accum)})
             else:
                 self._enter_retreat(vehicle, f"person at {nearest:.2f} m within r_scan {self._config.r_scan:g} m: "
                                     "retreating to hover", "person_in_zone", data)
@@ -237,7 +251,7 @@ class Mission(MissionBase):
         assert self._t is not None and self._hover_started is not None
         if self._climb_leg is not None and self._reached(vehicle, self._climb_leg):
             self._climb_leg = None
-        hovered = self._t - self._hover_started
+        hovered = self._hover_accum + self._t - self._hover_started
         if self.state is State.RETREAT and self._climb_leg is None and self._reached(vehicle, self.retreat_point()):
             self._go(State.HOVER, f"at the retreat point: hovering ({hovered:.2f} s since the danger was seen)",
                      "retreat_reached", {"timer_s": r3(hovered), "position": r3p(vehicle.position)})
@@ -256,8 +270,9 @@ class Mission(MissionBase):
             clear_for = self._clear_for(True)
             assert clear_for is not None
             if clear_for >= cfg.clear_dwell_s:
+                self._hover_accum = hovered  # a person who comes back does not restart the hover timeout
                 self._go(State.PRELANDING, f"zone clear for {clear_for:.2f} s: resuming pre-landing",
-                         "zone_clear", {**data, "clear_s": r3(clear_for)})
+                         "zone_clear", {**data, "clear_s": r3(clear_for), "hovered_s": r3(hovered)})
             return
         self._clear_for(False)
         if battery_is_low(vehicle, cfg):
@@ -287,9 +302,9 @@ class Mission(MissionBase):
             elif zone and self._solve_due():
                 self._plan(feed)
             return
-        danger = [(d, p) for d, p in self._distances(feed.persons, spot) if d < cfg.r_danger]
+        danger = [(d, p) for d, p in self._distances(feed.persons, spot) if d < self._watch_radius]
         if danger:
-            self._note(f"person at {danger[0][0]:.2f} m from the spot, within r_danger {cfg.r_danger:g} m: "
+            self._note(f"person at {danger[0][0]:.2f} m from the spot, within {self._watch_radius:g} m: "
                        "re-planning", "spot_unsafe", {"spot": r3p(spot), "distance_m": r3(danger[0][0])})
             self._target_spot = None
             self._hover_point = self._kept_altitude(vehicle)
@@ -333,10 +348,10 @@ class Mission(MissionBase):
                                     "the descent: landing aborted, climbing back", "landing_aborted",
                                     self._zone_data(feed, zone), climb=True)
             return
-        danger = [(d, p) for d, p in self._distances(feed.persons, target) if d < cfg.r_danger]
+        danger = [(d, p) for d, p in self._distances(feed.persons, target) if d < self._watch_radius]
         if danger:
-            self._enter_emergency(vehicle, feed, f"person at {danger[0][0]:.2f} m from the spot, within r_danger "
-                                  f"{cfg.r_danger:g} m, during the descent: climbing and re-planning",
+            self._enter_emergency(vehicle, feed, f"person at {danger[0][0]:.2f} m from the spot, within "
+                                  f"{self._watch_radius:g} m, during the descent: climbing and re-planning",
                                   "spot_unsafe", {"spot": r3p(target), "distance_m": r3(danger[0][0])}, climb=True)
 
     # ------------------------------------------------------------------------------------ HOLD

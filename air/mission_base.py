@@ -586,11 +586,12 @@ class MissionBase:
         assert self._t is not None
         return self._last_solve_t is None or self._t - self._last_solve_t >= self._config.replan_interval_s
 
-    def _solve(self, persons: tuple[Point2, ...]) -> LandingSolution:
+    def _solve(self, persons: tuple[Point2, ...], *, r_danger: float | None = None) -> LandingSolution:
         from air import landing_optimizer
 
         cfg, centre = self._config, self._require_centre()
-        problem = landing_optimizer.LandingProblem(persons, (centre[0], centre[1]), cfg.r_search, cfg.r_danger,
+        problem = landing_optimizer.LandingProblem(persons, (centre[0], centre[1]), cfg.r_search,
+                                                   cfg.r_danger if r_danger is None else r_danger,
                                                    cfg.r_scan, cfg.alpha)
         solver = self._solver if self._solver is not None else getattr(landing_optimizer, self.default_solver_name)
         solution = solver(problem)

@@ -165,6 +165,8 @@ class MissionConfig:
     ``below_ground_m``: how far below the ground the final descent setpoint goes, so PX4's land
     detector fires. ``replan_interval_s``: the least time between two landing-spot solves.
     ``danger_threshold``: the paper variant's danger-message count (300 = 15 s at 20 Hz).
+    ``danger_margin``: extra metres kept from perceived people when choosing a spot (perception
+    noise); the descent re-plans when someone comes within ``r_danger`` + half of it.
     """
 
     r_scan: float = 3.0
@@ -190,6 +192,7 @@ class MissionConfig:
     below_ground_m: float = 0.5
     replan_interval_s: float = 1.0
     danger_threshold: int = 300
+    danger_margin: float = 0.3
 
     def __post_init__(self) -> None:
         for name in ("r_scan", "r_search", "hover_timeout_s", "takeoff_alt", "prelanding_alt", "retreat_alt",

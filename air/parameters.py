@@ -14,6 +14,9 @@ AIR_PARAMS = ParamTable("air", "PDA_", [
       "Search radius r_l around the pad for an emergency landing spot (must not exceed PDA_R_SCAN)."),
     P("PDA_R_DANGER", "float", 0.5, 0.1, 5.0, "m",
       "Danger radius r_d: the landing spot keeps at least this distance from every person."),
+    P("PDA_R_MARGIN", "float", 0.3, 0.0, 2.0, "m",
+      "Extra distance kept from perceived people when choosing a landing spot (perception noise); the "
+      "descent re-plans when someone comes within PDA_R_DANGER plus half of it."),
     P("PDA_ALPHA", "float", 1.0, 0.0, 4.0, "",
       "Exponent alpha weighting people near the pad in the landing-spot objective (0 = all alike)."),
     P("PDA_HOVER_TMO", "float", 15.0, 1.0, 600.0, "s",

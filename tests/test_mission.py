@@ -358,7 +358,7 @@ def test_person_with_low_battery_goes_straight_to_emergency_landing() -> None:
                               "hovering"),
         ("EMERGENCY_LANDING", "landing spot (-1.00, 0.00) chosen: optimum on the search rim"),
     ]
-    assert solver.problems == [LandingProblem(((0.5, 0.0), (4.0, 4.0)), (0.0, 0.0), 1.0, 0.5, 3.0, 1.0)]
+    assert solver.problems == [LandingProblem(((0.5, 0.0), (4.0, 4.0)), (0.0, 0.0), 1.0, 0.8, 3.0, 1.0)]  # r_d + margin
     assert d.setpoint == Setpoint((-1.0, 0.0, -1.0)) and m.target_spot == (-1.0, 0.0)
     assert m.landing_solution == ok(-1.0, 0.0)
 
@@ -494,7 +494,7 @@ def test_emergency_landing_flies_to_the_spot_and_lands_there() -> None:
 def test_infeasible_spot_hovers_in_place_and_resolves_at_most_once_a_second() -> None:
     other = "infeasible: something else"
     solver = FakeSolver(nope(), nope(), nope(other), ok(0.0, 1.0))
-    m = Mission(MissionConfig(), solver=solver)
+    m = Mission(MissionConfig(danger_margin=0.0), solver=solver)
     rig = hovering(m)
     d = rig.step(17.5, people((1.0, 0.0)), pos=(0.125, 0.0, -2.5))
     assert m.state is State.EMERGENCY_LANDING and m.outcome == "holding" and m.target_spot is None
@@ -512,7 +512,7 @@ def test_infeasible_spot_hovers_in_place_and_resolves_at_most_once_a_second() ->
 
 def test_infeasible_spot_and_the_zone_clears_goes_back_to_prelanding() -> None:
     solver = FakeSolver(nope())
-    m = Mission(MissionConfig(), solver=solver)
+    m = Mission(MissionConfig(danger_margin=0.0), solver=solver)
     rig = hovering(m)
     rig.step(17.5, people((1.0, 0.0)))
     rig.step(18.0)
@@ -542,7 +542,7 @@ def test_person_reaching_the_spot_before_the_descent_replans() -> None:
     rig = hovering(m)
     rig.step(17.5, people((1.0, 0.0)))
     d = rig.step(18.0, people((-0.75, 0.0)), pos=(-0.5, 0.0, -1.5))
-    assert [e.reason for e in d.events] == ["person at 0.25 m from the spot, within r_danger 0.5 m: re-planning"]
+    assert [e.reason for e in d.events] == ["person at 0.25 m from the spot, within 0.65 m: re-planning"]
     assert m.target_spot is None and d.setpoint == Setpoint((-0.5, 0.0, -1.5)) and len(solver.problems) == 1
     d = rig.step(18.5, people((-0.75, 0.0)))
     assert causes(d) == ["spot_chosen"] and d.setpoint == Setpoint((0.0, 1.0, -1.0))
@@ -595,14 +595,14 @@ def test_person_during_the_pad_descent_aborts_climbs_then_retreats() -> None:
 
 def test_person_reaching_the_spot_during_the_descent_climbs_and_replans() -> None:
     solver = FakeSolver(ok(-1.0, 0.0), nope(), ok(0.0, 1.0))
-    m = Mission(MissionConfig(), solver=solver)
+    m = Mission(MissionConfig(danger_margin=0.0), solver=solver)
     rig = hovering(m)
     rig.step(17.5, people((1.0, 0.0)))
     rig.step(18.0, people((1.0, 0.0)), pos=(-1.0, 0.0, -1.0))
     assert m.state is State.LANDING
     d = rig.step(19.0, people((-1.25, 0.25)), pos=(-1.0, 0.0, -0.5))
     assert m.state is State.EMERGENCY_LANDING and m.outcome == "holding"
-    assert d.events[0].reason == ("person at 0.35 m from the spot, within r_danger 0.5 m, during the descent: "
+    assert d.events[0].reason == ("person at 0.35 m from the spot, within 0.5 m, during the descent: "
                                   "climbing and re-planning")
     assert d.setpoint == Setpoint((-1.0, 0.0, -1.0))  # infeasible: climb and hover
     rig.step(19.5, people((-1.25, 0.25)), pos=(-1.0, 0.0, -1.0))
@@ -720,3 +720,46 @@ def test_real_optimizer_gives_a_safe_spot() -> None:
     assert m.landing_solution.feasible
     assert math.hypot(*spot) <= 1.0 + 1e-6
     assert min(math.hypot(spot[0] - n, spot[1] - e) for n, e in crowd) >= 0.5 - 1e-6
+
+
+# ------------------------------------------------------------------- hover time and spot margin
+def test_hover_time_adds_up_over_a_person_who_keeps_coming_back() -> None:
+    """A person at the edge of the zone who leaves and returns must not restart the timeout for ever."""
+    solver = FakeSolver(ok(-1.0, 0.0))
+    m = Mission(MissionConfig(hover_timeout_s=5.0), solver=solver)
+    rig = hovering(m)  # RETREAT at 2.25, HOVER at 2.5
+    rig.step(5.0, people((1.0, 0.0)), pos=RETREAT_PT)
+    rig.step(5.5, CLEAR, pos=RETREAT_PT)
+    d = rig.step(6.5, CLEAR, pos=RETREAT_PT)  # clear for 1 s: resume after 4.25 s of hovering
+    assert m.state is State.PRELANDING and d.events[0].data["hovered_s"] == 4.25
+    d = rig.step(7.0, people((2.5, 0.0)), pos=PRELAND)
+    assert m.state is State.RETREAT and m.hover_time == 4.25  # the timer goes on, it does not restart
+    rig.step(7.5, people((2.5, 0.0)), pos=RETREAT_PT)
+    d = rig.step(8.0, people((2.5, 0.0)), pos=RETREAT_PT)
+    assert m.state is State.EMERGENCY_LANDING and causes(d)[0] == "hover_timeout"
+
+
+def test_person_back_after_the_timeout_has_run_out_gives_an_emergency_landing_at_once() -> None:
+    m = Mission(MissionConfig(hover_timeout_s=1.0), solver=FakeSolver(ok(-1.0, 0.0)))
+    rig = hovering(m)
+    rig.step(3.2, CLEAR, pos=RETREAT_PT)
+    rig.step(4.2, CLEAR, pos=RETREAT_PT)  # 1.95 s hovered in all, then clear for 1 s
+    assert m.state is State.PRELANDING
+    d = rig.step(4.5, people((2.0, 0.0)), pos=PRELAND)
+    assert m.state is State.EMERGENCY_LANDING and causes(d)[0] == "hover_timeout"
+    assert "again after hovering 1.95 s in all" in d.events[0].reason
+
+
+def test_spot_is_planned_with_the_margin_and_without_it_only_when_there_is_no_room() -> None:
+    solver = FakeSolver(nope(), ok(-1.0, 0.0))
+    m = Mission(MissionConfig(hover_timeout_s=0.1, danger_margin=0.4), solver=solver)
+    hovering(m).step(3.0, people((1.0, 0.0)), pos=RETREAT_PT)
+    assert [p.r_danger for p in solver.problems] == [0.9, 0.5]
+    assert m.target_spot == (-1.0, 0.0)
+    roomy = FakeSolver(ok(-1.0, 0.0))
+    m2 = Mission(MissionConfig(hover_timeout_s=0.1, danger_margin=0.4), solver=roomy)
+    rig = hovering(m2)
+    rig.step(3.0, people((1.0, 0.0)), pos=RETREAT_PT)
+    assert [p.r_danger for p in roomy.problems] == [0.9]
+    d = rig.step(3.05, people((1.0, 0.0), (-1.0, 0.65)), pos=RETREAT_PT)  # 0.65 m from the spot: inside 0.5 + 0.2
+    assert causes(d) == ["spot_unsafe"] and "within 0.7 m" in d.events[0].reason

@@ -125,8 +125,8 @@ def run_lockstep(scenario: Scenario, *, seed: int, mission_factory: Callable, re
     if outcome is None:
         violations.append(f"run ended in {mission.state.value} without a decision")
         outcome = "aborted"
-    elif outcome == "aborted":
-        violations.append("mission aborted")
+    elif outcome == "aborted" and (monitor.airborne or model.armed):
+        violations.append("mission aborted in the air")  # a refusal on the ground before take-off is safe
     return SimResult(scenario=scenario.name, outcome=outcome, touchdown=monitor.touchdown,
                      min_person_distance_at_touchdown=monitor.min_person_distance_at_touchdown,
                      states=states, violations=violations, sim_s=t, wall_s=0.0, pad=PAD,

@@ -37,7 +37,13 @@ class SafetyMonitor:
     _airborne: bool = False
     _zone_since: float | None = None
     _unknown_since: float | None = None
+    _spot_unsafe_since: float | None = None
     _reported: set[str] = field(default_factory=set)
+
+    @property
+    def airborne(self) -> bool:
+        """Whether the vehicle has left the ground in this run."""
+        return self._airborne
 
     def _violate(self, key: str, text: str) -> None:
         if key not in self._reported:  # one entry per kind of breach
@@ -63,16 +69,21 @@ class SafetyMonitor:
         in_zone = any(math.hypot(n - pad[0], e - pad[1]) < rules.r_scan for n, e in people)
         self._zone_since = (self._zone_since if self._zone_since is not None else t) if in_zone else None
         self._unknown_since = (self._unknown_since if self._unknown_since is not None else t) if feed_unknown else None
+        spot_unsafe = target_spot is not None and any(
+            math.hypot(target_spot[0] - n, target_spot[1] - e) < rules.r_danger for n, e in people)
+        self._spot_unsafe_since = (self._spot_unsafe_since if self._spot_unsafe_since is not None else t) \
+            if spot_unsafe else None
         low = height < rules.prelanding_alt - rules.altitude_tolerance and not landed and self._airborne
         descending = low and velocity_down > rules.descending_speed
         if not descending:
             return
         if self._zone_since is not None and t - self._zone_since > rules.reaction_s:
-            spot_ok = target_spot is not None and all(
-                math.hypot(target_spot[0] - n, target_spot[1] - e) >= rules.r_danger for n, e in people)
-            if not spot_ok:
+            if target_spot is None:
                 self._violate("zone", f"t={t:.1f}s: descending at {height:.2f} m with someone inside "
-                                      f"r_s for {t - self._zone_since:.1f} s")
+                                      f"r_s for {t - self._zone_since:.1f} s and no emergency spot")
+            elif self._spot_unsafe_since is not None and t - self._spot_unsafe_since > rules.reaction_s:
+                self._violate("zone", f"t={t:.1f}s: descending at {height:.2f} m toward a spot with someone "
+                                      f"inside r_d of it for {t - self._spot_unsafe_since:.1f} s")
         if self._unknown_since is not None and t - self._unknown_since > rules.reaction_s:
             self._violate("unknown", f"t={t:.1f}s: descending at {height:.2f} m on an unknown feed "
                                      f"({t - self._unknown_since:.1f} s)")
