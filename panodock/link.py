@@ -74,6 +74,30 @@ def _open(url: str, source_system: int, source_component: int):
         raise LinkError(f"cannot open {url}: {exc}") from exc
 
 
+def _guard_stream_timestamps(mav: mavlink.MAVLink) -> None:
+    """Let only frames whose signature checks move a stream's signing timestamp.
+
+    pymavlink stores a frame's timestamp before it checks the signature (and the signature block
+    is not covered by the CRC), so one forged or corrupted frame with a far-future timestamp made
+    every later genuine frame of that stream "old": a denial of service needing no key.
+    """
+    check = mav.check_signature
+
+    def checked(msgbuf: bytearray, src_system: int, src_component: int) -> bool:
+        stamps = mav.signing.stream_timestamps
+        stream = (msgbuf[-13], src_system, src_component)  # link id, sysid, compid
+        before = stamps.get(stream)
+        ok = check(msgbuf, src_system, src_component)
+        if not ok:
+            if before is None:
+                stamps.pop(stream, None)
+            else:
+                stamps[stream] = before
+        return ok
+
+    mav.check_signature = checked
+
+
 class MavLink:
     """One MAVLink 2 connection speaking the PanoDock dialect.
 
@@ -96,6 +120,7 @@ class MavLink:
             self._conn.setup_signing(signing.key, sign_outgoing=signing.sign_outgoing,
                                      allow_unsigned_callback=lambda _mav, msg_id: msg_id in allowed,
                                      link_id=signing.link_id)
+            _guard_stream_timestamps(self._conn.mav)
         self._seen_badsig = 0
         self._closed = False
 

@@ -23,6 +23,7 @@ SUBCOMMANDS = (
     "panodock.cli.record_cmd",
     "panodock.cli.ground_cmds",
     "panodock.cli.ground_cmd",
+    "panodock.cli.log_cmd",
 )
 
 
