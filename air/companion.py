@@ -81,7 +81,8 @@ class Companion:
         self.vehicle = Px4Vehicle(fcu, clock=self.clock, target_system=int(self.values["PDA_SYSID"]),
                                   param_protocol=protocol)
         self.feed = PadFeed(pad, feed_timeout_s=self.values["PDA_FEED_TMO"],
-                            pad_id=int(self.values["PDA_PAD_ID"]), clock=self.clock)
+                            pad_id=int(self.values["PDA_PAD_ID"]), pad_sysid=int(self.values["PDA_PAD_SYSID"]),
+                            clock=self.clock)
         self.streamer = SetpointStreamer(self.vehicle, self.values["PDA_SP_RATE"])
         self.log = event_log or JsonLinesLog(None)
         self.waypoints = waypoints

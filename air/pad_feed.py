@@ -67,16 +67,18 @@ _FAULT_NAMES = {value: entry.name for value, entry in mavlink.enums["PANODOCK_PA
 class PadFeed:
     """Receives the pad's messages on ``link`` in its own thread; :meth:`snapshot` judges them."""
 
-    def __init__(self, link: MavLink, *, feed_timeout_s: float, pad_id: int = 0,
+    def __init__(self, link: MavLink, *, feed_timeout_s: float, pad_id: int = 0, pad_sysid: int = 200,
                  clock: Clock | None = None, poll_period_s: float = 0.005) -> None:
         self.link = link
         self.clock = clock or RealClock()
         self.pad_id = pad_id
+        self.pad_sysid = pad_sysid  # 0 = any sender
         self.feed_timeout_s = feed_timeout_s
         self.pad_position: tuple[float, float, float] | None = None
         self.assembler = FrameAssembler(timeout_s=min(0.5, feed_timeout_s))
         self.frames_received = 0
         self.foreign_pad = 0
+        self.foreign_system = 0
         self._frame: PersonsFrame | None = None
         self._frame_at: float | None = None
         self._status: PadStatus | None = None
@@ -102,6 +104,9 @@ class PadFeed:
             return
         if self.pad_id and msg.pad_id != self.pad_id:
             self.foreign_pad += 1
+            return
+        if self.pad_sysid and msg.get_srcSystem() != self.pad_sysid:
+            self.foreign_system += 1  # signed with the key, but not by our pad's system
             return
         if kind == "PANODOCK_PAD_STATUS":
             status = PadStatus(now, msg.health, msg.faults, msg.detector_rate_chz / 100.0, msg.latency_ms)

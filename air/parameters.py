@@ -45,6 +45,8 @@ AIR_PARAMS = ParamTable("air", "PDA_", [
     P("PDA_PAD_E", "float", 0.0, -1000.0, 1000.0, "m", "Pad position east in local NED (PDA_PAD_SRC = 1)."),
     P("PDA_PAD_D", "float", 0.0, -1000.0, 1000.0, "m", "Pad position down in local NED (PDA_PAD_SRC = 1)."),
     P("PDA_PAD_ID", "int32", 1, 0, 255, "", "Id of the pad whose feed this vehicle uses (0 = any)."),
+    P("PDA_PAD_SYSID", "int32", 200, 0, 255, "",
+      "MAVLink system id of the pad unit (its PDG_SYSID); messages from other systems are dropped (0 = any)."),
     P("PDA_PAD_SIGNED", "int32", 1, 0, 1, "", "Require MAVLink 2 signing on the pad link.",
       values=((0, "accept unsigned (testing only)"), (1, "signed only"))),
     P("PDA_OFFB_RETRY", "int32", 5, 0, 50, "", "Times to retry a refused OFFBOARD request before aborting."),

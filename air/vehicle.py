@@ -109,6 +109,7 @@ class Px4Vehicle:
         self.battery_low = False
         self.home: tuple[float, float, float] | None = None
         self.statustexts: list[tuple[float, int, str]] = []
+        self.foreign_system = 0  # messages from another system id, ignored
 
     # -- lifecycle -------------------------------------------------------------------------
     def start(self) -> Px4Vehicle:
@@ -223,6 +224,7 @@ class Px4Vehicle:
                 self.link.send(reply)
             return
         if msg.get_srcSystem() != self.target_system:
+            self.foreign_system += 1
             return
         handler = getattr(self, f"_on_{kind.lower()}", None)
         if handler is not None:

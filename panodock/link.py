@@ -156,23 +156,50 @@ class MavLink:
         with self._lock:
             if self._closed:
                 return out
-            for _ in range(max_messages):
+            errors = 0
+            while len(out) < max_messages and errors < 8:
                 try:
-                    msg = self._conn.recv_msg()
+                    batch = self._next_messages()
                 except (OSError, mavlink.MAVError, ValueError, IndexError):
                     self.stats.malformed += 1
+                    errors += 1
                     continue
-                if msg is None:
+                if batch is None:
                     break
-                kind = msg.get_type()
-                if kind == "BAD_DATA":
-                    self._count_bad(str(getattr(msg, "reason", "")))
-                elif kind.startswith("UNKNOWN"):
-                    self.stats.unknown_id += 1
-                else:
-                    self.stats.received += 1
-                    self._seen_badsig = self._conn.mav.signing.badsig_count
-                    out.append(msg)
+                out.extend(self._classify(batch))
+        return out
+
+    def _next_messages(self) -> list | None:
+        """The messages of the next input: one whole UDP datagram, or one message of a stream link."""
+        conn = self._conn
+        if not isinstance(conn, mavutil.mavudp):
+            msg = conn.recv_msg()
+            return None if msg is None else [msg]
+        data = conn.recv()
+        if not data:
+            return None
+        mav = conn.mav
+        if mav.buf_len() > 0:  # a frame cut short at the end of the last datagram: never completed by this one
+            self.stats.malformed += 1
+        mav.buf, mav.buf_index, mav.expected_length = bytearray(), 0, mavlink.HEADER_LEN_V1 + 2
+        msgs = mav.parse_buffer(data) or []
+        for msg in msgs:
+            conn.post_message(msg)
+        return msgs
+
+    def _classify(self, batch: list) -> list:
+        """Good messages of ``batch``; the bad ones are counted."""
+        out = []
+        for msg in batch:
+            kind = msg.get_type()
+            if kind == "BAD_DATA":
+                self._count_bad(str(getattr(msg, "reason", "")))
+            elif kind.startswith("UNKNOWN"):
+                self.stats.unknown_id += 1
+            else:
+                self.stats.received += 1
+                self._seen_badsig = self._conn.mav.signing.badsig_count
+                out.append(msg)
         return out
 
     def _count_bad(self, reason: str) -> None:

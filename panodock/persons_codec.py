@@ -8,6 +8,7 @@ covers +-12.7 m: farther persons saturate at that range with their bearing kept.
 from __future__ import annotations
 
 import math
+from collections import deque
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 
@@ -126,6 +127,7 @@ class FrameAssembler:
     def __init__(self, *, timeout_s: float = 0.5) -> None:
         self._timeout_s = timeout_s
         self._pending: dict[tuple[int, int, int], _Pending] = {}
+        self._completed: deque[tuple[int, int, int]] = deque(maxlen=64)
         self.stats = AssemblerStats()
 
     def add(self, msg, now: float) -> PersonsFrame | None:
@@ -137,6 +139,9 @@ class FrameAssembler:
             return None
         self.stats.parts += 1
         key = (msg.pad_id, msg.frame_seq, msg.time_boot_ms)
+        if key in self._completed:  # a part of a frame already emitted
+            self.stats.duplicates += 1
+            return None
         pending = self._pending.get(key)
         if pending is None:
             pending = _Pending(now, count, (msg.pad_id, msg.frame_seq, msg.time_boot_ms, msg.count),
@@ -153,6 +158,7 @@ class FrameAssembler:
         if len(pending.parts) < pending.part_count:
             return None
         del self._pending[key]
+        self._completed.append(key)
         self.stats.frames += 1
         pad_id, frame_seq, time_boot_ms, _ = pending.header
         ordered = tuple(p for i in range(pending.part_count) for p in pending.parts[i])

@@ -33,9 +33,6 @@ FUZZ = settings(max_examples=EXAMPLES, deadline=None, derandomize=not LONG_RUN, 
 CORPUS = Path(__file__).with_name("fuzz_corpus")
 REPO = Path(__file__).resolve().parents[1]
 KNOWN_CRASHES = {  # (file, exact exception type) found here, reported, reproduced below
-    ("scenario.py", AttributeError), ("scenario.py", TypeError), ("scenario.py", ValueError),
-    ("tables.py", UnicodeDecodeError), ("tables.py", OverflowError),
-    ("coco.py", TypeError), ("coco.py", ValueError),
 }
 
 
@@ -208,27 +205,23 @@ def test_coco_structures_give_records_or_a_label_format_error(tmp_path_factory, 
 
 
 # ------------------------------------------------------------------- known crashes (reported)
-@pytest.mark.xfail(strict=True, reason="scenario_from_dict does not check the types of people/events/"
-                   "waypoints/expect/id: TypeError/AttributeError/ValueError instead of ScenarioError")
 @pytest.mark.parametrize("body", [
     {"name": "x", "expect": None}, {"name": "x", "people": None}, {"name": "x", "events": 1.5},
     {"name": "x", "waypoints": None}, {"name": "x", "people": [{"id": [1], "path": [[0, 1, 1]]}]},
     {"name": "x", "people": [{"id": "a", "path": [[0, 1, 1]]}]},
 ], ids=["expect-null", "people-null", "events-number", "waypoints-null", "id-list", "id-text"])
-def test_known_scenario_crash(body):
+def test_scenario_of_wrong_types_is_refused(body):
     with pytest.raises(ScenarioError):
         scenario_from_dict(body, source="fuzz.json")
 
 
-@pytest.mark.xfail(strict=True, reason="ground.datasets readers: non-UTF-8 CSVs raise UnicodeDecodeError, an "
-                   "'inf' track id OverflowError, COCO fields of the wrong JSON type TypeError")
 @pytest.mark.parametrize("name, content", [
     ("trajectories.csv", b"\x80"), ("trajectories.csv", b"0,inf,1,2\n"), ("distances.csv", b"\x80"),
     ("coco.json", json.dumps({"images": [{"id": [1], "file_name": "a.jpg"}]}).encode()),
     ("coco.json", json.dumps({"images": [{"id": 1, "file_name": "a.jpg", "width": [1]}]}).encode()),
     ("coco.json", json.dumps({"images": [], "annotations": True}).encode()),
 ], ids=["traj-non-utf8", "traj-inf-id", "dist-non-utf8", "coco-id-list", "coco-width-list", "coco-annotations-true"])
-def test_known_dataset_crash(tmp_path, name, content):
+def test_malformed_dataset_files_are_reported_by_path(tmp_path, name, content):
     label_error, readers = _dataset_readers()
     path = tmp_path / name
     path.write_bytes(content)

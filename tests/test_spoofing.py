@@ -153,21 +153,17 @@ def test_a_foreign_pad_id_is_rejected_and_counted(pad):
     assert not pad.feed.snapshot().known
 
 
-@pytest.mark.xfail(strict=True, reason="gap (reported): the pad feed checks the pad id, not the sender's "
-                   "system id; a key holder with another sysid and our pad id is accepted")
 def test_a_foreign_system_id_with_our_pad_id_is_rejected(pad):
     mav = _encoder(KEY, sysid=77)
     pad.send(_frame_bytes(mav, 1), _status().pack(mav))
-    assert pad.feed.frames_received == 0
+    assert pad.feed.frames_received == 0 and pad.feed.foreign_system == 2
 
 
-@pytest.mark.xfail(strict=True, reason="reported: pymavlink keeps a frame cut short at the end of a UDP "
-                   "datagram and glues the next datagrams to it, so a 2-byte datagram swallows ~8 genuine frames")
 def test_a_truncated_datagram_does_not_swallow_the_genuine_frames_after_it(pad):
     genuine = _encoder(KEY)
     pad.send(b"\xfd\xff")
     got = pad.send(*[_frame_bytes(genuine, seq) for seq in range(3)])
-    assert len(got) == 3
+    assert len(got) == 3 and pad.rx.stats.malformed == 1  # the stub is counted, nothing else lost
 
 
 def test_the_fcu_link_ignores_telemetry_from_a_foreign_system_id(udp_port):

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from ground.datasets.image_size import image_size
-from ground.datasets.records import Box, Dataset, ImageRecord, LabelFormatError, ObjectLabel
+from ground.datasets.records import Box, Dataset, ImageRecord, LabelFormatError, ObjectLabel, reported_by_path
 
 
 def to_coco(dataset: Dataset, *, description: str = "") -> dict[str, Any]:
@@ -80,6 +80,7 @@ def write_coco(path: str | Path, dataset: Dataset, *, description: str = "") -> 
     return p
 
 
+@reported_by_path
 def read_coco(path: str | Path, *, root: str | Path | None = None, split: str = "") -> Dataset:
     """Read a COCO JSON file; image paths are resolved against ``root`` (default: a guess).
 

@@ -7,9 +7,27 @@ segmentation) so that augmentations can recompute tight boxes.
 
 from __future__ import annotations
 
+import functools
+
 from dataclasses import dataclass, field, replace
 
 Polygon = tuple[tuple[float, float], ...]
+
+
+def reported_by_path(reader):
+    """Make any unexpected failure of ``reader(path, ...)`` a LabelFormatError naming the file."""
+
+    @functools.wraps(reader)
+    def read(path, *args, **kwargs):
+        try:
+            return reader(path, *args, **kwargs)
+        except LabelFormatError:
+            raise
+        except (TypeError, ValueError, OverflowError, KeyError, AttributeError, IndexError) as exc:
+            reason = "not UTF-8 text" if isinstance(exc, UnicodeDecodeError) else f"malformed ({type(exc).__name__}: {exc})"
+            raise LabelFormatError(path, reason) from None
+
+    return read
 
 
 class LabelFormatError(ValueError):

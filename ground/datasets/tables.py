@@ -17,7 +17,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import astuple, dataclass, fields
 from pathlib import Path
 
-from ground.datasets.records import LabelFormatError
+from ground.datasets.records import LabelFormatError, reported_by_path
 
 
 @dataclass(frozen=True)
@@ -67,6 +67,7 @@ def write_trajectories(path: str | Path, points: Iterable[TrajectoryPoint]) -> P
     return p
 
 
+@reported_by_path
 def read_trajectories(path: str | Path) -> list[TrajectoryPoint]:
     """Read a trajectory CSV (see module doc); errors name the file and line."""
     p = Path(path)
@@ -126,6 +127,7 @@ def write_distance_table(path: str | Path, rows: Iterable[DistanceRow]) -> Path:
     return p
 
 
+@reported_by_path
 def read_distance_table(path: str | Path) -> list[DistanceRow]:
     """Read a distance table written by :func:`write_distance_table` (or by hand, same columns)."""
     p = Path(path)

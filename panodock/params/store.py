@@ -77,6 +77,9 @@ class ParamStore:
             atomic_write_text(self.path, json.dumps(body, indent=2, sort_keys=True) + "\n")
 
     def load(self) -> LoadReport:
+        if self.path is not None:
+            for stale in self.path.parent.glob(f".{self.path.name}.tmp*"):  # left by a crash mid-save
+                stale.unlink(missing_ok=True)
         if self.path is None or not self.path.exists():
             return LoadReport(self.path)
         problems: list[str] = []

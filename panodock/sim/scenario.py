@@ -138,6 +138,11 @@ def scenario_from_dict(body: Any, *, source: str = "<memory>") -> Scenario:
     unknown = set(body) - known
     if unknown:
         raise ScenarioError(f"{source}: unknown keys {sorted(unknown)} (known: {sorted(known)})")
+    for key in ("people", "events", "waypoints"):
+        if not isinstance(body.get(key, []), list):
+            raise ScenarioError(f"{source}: '{key}' must be a list")
+    if not isinstance(body.get("expect", {}), dict):
+        raise ScenarioError(f"{source}: 'expect' must be an object")
     people = []
     for i, person in enumerate(body.get("people", [])):
         where = f"{source}: people[{i}]"
@@ -150,7 +155,10 @@ def scenario_from_dict(body: Any, *, source: str = "<memory>") -> Scenario:
             pts.append(tuple(_number(v, f"{where}.path[{k}]") for v in point))
         if any(b[0] < a[0] for a, b in zip(pts, pts[1:])):
             raise ScenarioError(f"{where}: path times must not decrease")
-        people.append(PersonPath(int(person.get("id", i + 1)), tuple(pts), str(person.get("start_on", "start"))))
+        pid = person.get("id", i + 1)
+        if isinstance(pid, bool) or not isinstance(pid, int) or not 0 <= pid <= 255:
+            raise ScenarioError(f"{where}.id: expected an integer 0..255, got {pid!r}")
+        people.append(PersonPath(pid, tuple(pts), str(person.get("start_on", "start"))))
     events = []
     for i, event in enumerate(body.get("events", [])):
         where = f"{source}: events[{i}]"
