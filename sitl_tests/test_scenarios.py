@@ -37,3 +37,13 @@ def test_alpha_flag_changes_the_spot(fcu_url):
         spot = result.target_spot
         distances.append(((spot[0] - near_person[0]) ** 2 + (spot[1] - near_person[1]) ** 2) ** 0.5)
     assert distances[1] > distances[0] + 0.05
+
+
+@pytest.mark.parametrize("name", ["person_stays", "person_leaves", "clear"])
+def test_camera_perception_through_the_ground_pipeline(name, fcu_url):
+    """The pad renders fisheye frames of the true people and runs the ground unit's stages on them."""
+    scenario = load_scenario(name)
+    result = run_scenario(scenario, RunOptions(seed=2, lockstep=fcu_url is None, fcu_url=fcu_url,
+                                               perception="camera"))
+    assert result.violations == []
+    assert expectation_problems(result, scenario.expect) == []

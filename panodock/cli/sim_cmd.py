@@ -33,6 +33,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--fcu", default=None, help="fly another MAVLink vehicle (e.g. PX4 SITL udpin:0.0.0.0:14540)")
     p.add_argument("--log", type=Path, default=None, help="write the air unit's event log (JSON lines)")
     p.add_argument("--noise", action="store_true", help="PX4 position-estimate noise and drift")
+    p.add_argument("--perception", choices=("truth", "camera"), default="truth",
+                   help="truth: ground truth through the error model; camera: rendered fisheye frames "
+                        "through the ground unit's pipeline (detector, distance, localization, tracking)")
     p.add_argument("--faults", default=None, metavar="SPEC",
                    help="link faults, e.g. 'pad:loss=0.3,delay=0.2,jitter=0.05;fcu:loss=0.1,outage=1.5,every=8' "
                         "(keys: loss dup reorder corrupt delay jitter reorder_s outage every at)")
@@ -104,7 +107,8 @@ def run(args: argparse.Namespace) -> int:
                   f"{', '.join(f'{r.unit} at {r.start_on}+{r.t:g} s for {r.down_s:g} s' for r in restarts) or 'none'}",
                   flush=True)
     options = RunOptions(seed=args.seed, lockstep=args.lockstep, alpha=args.alpha, fcu_url=args.fcu,
-                         event_log=args.log, noise=args.noise, faults=faults, restarts=restarts)
+                         event_log=args.log, noise=args.noise, faults=faults, restarts=restarts,
+                         perception=args.perception)
     result = run_scenario(scenario, options)
     body = result.to_json()
     body["expectation_problems"] = expectation_problems(result, scenario.expect)

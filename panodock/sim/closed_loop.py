@@ -96,6 +96,7 @@ class RunOptions:
     faults: FaultPlan | None = None  # proxies on the pad and/or FCU link
     restarts: tuple[Restart, ...] = ()  # units killed and started again mid-flight
     px4_params: tuple[tuple[str, float], ...] = ()  # simulated PX4 parameter overrides
+    perception: str = "truth"  # "truth" (error model) or "camera" (rendered frames + ground pipeline)
 
 
 def _key_file(directory: Path) -> bytes:
@@ -121,6 +122,7 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> SimR
     for name, value in list(values.items()):
         store.set(name, value, persist=False)  # validate overrides
     world = PadWorld(scenario, seed=options.seed)
+    perceive = _perception(options, world)
     with tempfile.TemporaryDirectory(prefix="panodock-sim-") as tmp:
         key = _key_file(Path(tmp))
         pad_port = free_udp_port()
@@ -150,12 +152,12 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> SimR
         log = JsonLinesLog(options.event_log, fsync=False)
         pad_url = f"udpout:127.0.0.1:{proxies['pad'].port if 'pad' in proxies else pad_port}"
         rig = _Rig(clock=clock, world=world, values=values, scenario=scenario, fcu_url=fcu_url,
-                   pad_port=pad_port, pad_url=pad_url, key=key, log=log)
+                   pad_port=pad_port, pad_url=pad_url, key=key, log=log, perceive=perceive)
         rig.new_air_unit(store)
         t0 = clock.now()
         rig.t0 = t0
         rig.deadline = t0 + scenario.duration_s
-        rig.pad = PadSimulator(world, url=pad_url, key=key, clock=clock, t0=t0)
+        rig.pad = PadSimulator(world, url=pad_url, key=key, clock=clock, t0=t0, perceive=perceive)
         rules = SafetyRules(r_scan=values["PDA_R_SCAN"], r_danger=values["PDA_R_DANGER"],
                             prelanding_alt=values["PDA_PRELAND_ALT"])
         recorder = _Recorder(rig, vehicle_sim, rules, options.restarts, proxies.get("pad"))
@@ -233,12 +235,24 @@ def _on_clock(clock: Clock, work) -> None:
         clock.sleep(RESTART_POLL_S)
 
 
+def _perception(options: RunOptions, world: PadWorld):
+    """What the simulated pad reports: the world's error model, or the camera pipeline on rendered frames."""
+    if options.perception == "truth":
+        return world.perceive
+    if options.perception == "camera":
+        from ground.pipeline.sim_camera import CameraPerception
+
+        return CameraPerception(world, seed=options.seed, size=(320, 320), rate_hz=15.0).perceive
+    raise ValueError(f"perception must be 'truth' or 'camera', not {options.perception!r}")
+
+
 class _Rig:
     """The units of one run that can be killed and started again: the air unit and the pad."""
 
     def __init__(self, *, clock: Clock, world: PadWorld, values: dict, scenario: Scenario, fcu_url: str,
-                 pad_port: int, pad_url: str, key: bytes, log: JsonLinesLog) -> None:
+                 pad_port: int, pad_url: str, key: bytes, log: JsonLinesLog, perceive=None) -> None:
         self.clock, self.world, self.values, self.scenario = clock, world, values, scenario
+        self.perceive = perceive
         self.fcu_url, self.pad_port, self.pad_url, self.key, self.log = fcu_url, pad_port, pad_url, key, log
         self.t0 = 0.0
         self.deadline = math.inf
@@ -316,7 +330,8 @@ class _Rig:
 
     def restart_pad(self) -> None:
         # the world is physical truth and stays; the pad's frame counter and links start afresh
-        self.pad = PadSimulator(self.world, url=self.pad_url, key=self.key, clock=self.clock, t0=self.t0)
+        self.pad = PadSimulator(self.world, url=self.pad_url, key=self.key, clock=self.clock, t0=self.t0,
+                                perceive=self.perceive)
         self.pad.start()
 
     # -- totals ----------------------------------------------------------------------------------

@@ -9,12 +9,13 @@ silence, ill health, and a spoofer that sends unsigned "nobody here" frames.
 from __future__ import annotations
 
 import threading
+from collections.abc import Callable
 
 from ground.broadcaster import PadBroadcaster, PadHealth
 from panodock.clock import Clock, RealClock
 from panodock.dialect import mavlink
 from panodock.link import MavLink
-from panodock.persons_codec import PersonsFrame, encode_frame
+from panodock.persons_codec import PadPerson, PersonsFrame, encode_frame
 from panodock.sim.pad_world import PadWorld
 from panodock.signing import SigningConfig
 
@@ -26,8 +27,10 @@ STATE_NAMES = {value: entry.name[len(_STATE_PREFIX):]
 
 class PadSimulator:
     def __init__(self, world: PadWorld, *, url: str, key: bytes | None, pad_id: int = 1,
-                 clock: Clock | None = None, system_id: int = 200, t0: float | None = None) -> None:
+                 clock: Clock | None = None, system_id: int = 200, t0: float | None = None,
+                 perceive: Callable[[float], tuple[PadPerson, ...]] | None = None) -> None:
         self.world = world
+        self.perceive = perceive or world.perceive  # truth + error model, or the camera pipeline
         self.clock = clock or RealClock()
         signing = SigningConfig(key) if key is not None else None
         self.link = MavLink(url, source_system=system_id, source_component=100, signing=signing)
@@ -76,7 +79,7 @@ class PadSimulator:
                             latency_ms=int(world.perception.latency_s * 1000)), now=now, time_boot_ms=boot_ms)
                 if now >= next_frame:
                     next_frame += period
-                    persons = world.perceive(t)
+                    persons = self.perceive(t)
                     if world.pad_sends(t):
                         self.broadcaster.publish(persons, now=now, capture_time=now - world.perception.latency_s,
                                                  time_boot_ms=boot_ms)
