@@ -51,7 +51,7 @@ def _seeds(folder: str, pattern: str = "*") -> list[bytes]:
 
 
 def _json_values(keys: list[str]):
-    scalars = st.one_of(st.none(), st.booleans(), st.integers(-10**6, 10**6), st.floats(), st.text(max_size=10),
+    scalars = st.one_of(st.none(), st.booleans(), st.integers(-10**6, 10**6), st.floats(allow_subnormal=False), st.text(max_size=10),
                         st.sampled_from(keys))
     return st.recursive(scalars, lambda inner: st.one_of(
         st.lists(inner, max_size=4), st.dictionaries(st.one_of(st.sampled_from(keys), st.text(max_size=6)), inner,

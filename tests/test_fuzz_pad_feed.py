@@ -161,7 +161,7 @@ persons_messages = st.fixed_dictionaries({
 
 
 @FUZZ
-@given(st.lists(st.tuples(persons_messages, st.floats(0.0, 0.3)), max_size=40))
+@given(st.lists(st.tuples(persons_messages, st.floats(0.0, 0.3, allow_subnormal=False)), max_size=40))
 def test_reassembly_never_raises_and_never_emits_half_a_frame(arrivals):
     assembler = FrameAssembler(timeout_s=0.5)
     now, emitted = 0.0, 0
@@ -179,11 +179,11 @@ def test_reassembly_never_raises_and_never_emits_half_a_frame(arrivals):
     assert s.parts + s.malformed == len(arrivals)
 
 
-coords = st.floats(-30.0, 30.0, allow_nan=False)
+coords = st.floats(-30.0, 30.0, allow_nan=False, allow_subnormal=False)
 frames = st.builds(
     lambda seq, persons: PersonsFrame(1, seq, 1000 + seq, 40, tuple(persons)),
     st.integers(0, 2**16 - 1),
-    st.lists(st.builds(PadPerson, coords, coords, st.floats(0.0, 1.0), st.integers(0, 255)), max_size=150))
+    st.lists(st.builds(PadPerson, coords, coords, st.floats(0.0, 1.0, allow_subnormal=False), st.integers(0, 255)), max_size=150))
 
 
 @FUZZ

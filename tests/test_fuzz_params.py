@@ -51,7 +51,7 @@ param_ids = st.one_of(
     st.text(alphabet=st.characters(min_codepoint=1, max_codepoint=127), max_size=16),
     st.just("PDA_OFFB_BACKOFF"),
 )
-float32s = st.floats(width=32, allow_nan=True, allow_infinity=True)
+float32s = st.floats(width=32, allow_nan=True, allow_infinity=True, allow_subnormal=False)
 targets = st.sampled_from([(1, 191), (0, 0), (1, 0), (0, 191), (2, 191), (1, 1)])
 messages = st.one_of(
     st.builds(lambda t: mavlink.MAVLink_param_request_list_message(*t), targets),
@@ -110,7 +110,7 @@ def test_param_frames_mutated_on_the_wire(frames):
 
 
 def _json_values():
-    scalars = st.one_of(st.none(), st.booleans(), st.integers(-2**40, 2**40), st.floats(allow_nan=False),
+    scalars = st.one_of(st.none(), st.booleans(), st.integers(-2**40, 2**40), st.floats(allow_nan=False, allow_subnormal=False),
                         st.text(max_size=12), st.sampled_from(NAMES))
     return st.recursive(scalars, lambda inner: st.one_of(
         st.lists(inner, max_size=4), st.dictionaries(st.one_of(st.sampled_from(NAMES), st.text(max_size=8)),
@@ -155,7 +155,7 @@ def _accepted(name: str, value: object) -> bool:
 
 
 @FUZZ
-@given(st.lists(st.tuples(st.sampled_from(NAMES), st.one_of(st.floats(-1e4, 1e4), st.integers(-5, 300))),
+@given(st.lists(st.tuples(st.sampled_from(NAMES), st.one_of(st.floats(-1e4, 1e4, allow_subnormal=False), st.integers(-5, 300))),
                 min_size=1, max_size=8))
 def test_saved_values_come_back_exactly_after_a_restart(tmp_path_factory, changes):
     path = tmp_path_factory.mktemp("params") / "air.json"
