@@ -13,6 +13,7 @@ TARGETS = {
     "air": "air.bench_air:run",
     "render": "ground.synth.bench:run",
     "pipeline": "ground.bench_pipeline:run",
+    "detector": "ground.detector.bench:run",
 }
 
 
