@@ -17,6 +17,7 @@ from panodock.link import MavLink
 from panodock.persons_codec import PadPerson, PersonsFrame, encode_frame
 
 _SIGNATURE = 13
+_FRAME_BURST = 2.0  # frames the rate cap lets through back to back
 
 
 @dataclass(frozen=True)
@@ -50,7 +51,7 @@ class PadBroadcaster:
         self._tokens = budget_bytes_per_s * 0.25
         self._bucket_size = budget_bytes_per_s * 0.25
         self._last_refill: float | None = None
-        self._last_sent: float | None = None
+        self._frame_tokens = _FRAME_BURST
         self._sent_times: deque[float] = deque(maxlen=64)
         self._seq = 0
         self._lock = threading.Lock()
@@ -69,9 +70,11 @@ class PadBroadcaster:
         """Send one processed frame (``now`` and ``capture_time`` on the pad's clock); False if skipped."""
         with self._lock:
             if self._last_refill is not None:
-                self._tokens = min(self._bucket_size, self._tokens + (now - self._last_refill) * self.budget)
+                dt = max(0.0, now - self._last_refill)
+                self._tokens = min(self._bucket_size, self._tokens + dt * self.budget)
+                self._frame_tokens = min(_FRAME_BURST, self._frame_tokens + dt * self.max_rate_hz)
             self._last_refill = now
-            if self._last_sent is not None and now - self._last_sent < 0.999 / self.max_rate_hz:
+            if self._frame_tokens < 1.0:  # over max_rate_hz on average (jitter alone never skips)
                 self.frames_skipped += 1
                 return False
             frame = PersonsFrame(self.pad_id, self._seq, time_boot_ms,
@@ -83,8 +86,8 @@ class PadBroadcaster:
                 self.saturated = True
                 return False
             self._tokens -= cost
+            self._frame_tokens -= 1.0
             self._seq = (self._seq + 1) & 0xFFFF
-            self._last_sent = now
             self._sent_times.append(now)
             self.frames_sent += 1
         for m in messages:
