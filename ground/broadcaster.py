@@ -17,7 +17,8 @@ from panodock.link import MavLink
 from panodock.persons_codec import PadPerson, PersonsFrame, encode_frame
 
 _SIGNATURE = 13
-_FRAME_BURST = 2.0  # frames the rate cap lets through back to back
+_BURST_S = 0.25  # both caps let this much through back to back (a backlog after a stall)
+_MIN_FRAME_BURST = 5.0  # at least the pipeline's result hand-off (4) plus the frame in hand
 
 
 @dataclass(frozen=True)
@@ -48,10 +49,10 @@ class PadBroadcaster:
         self.budget = budget_bytes_per_s
         self.max_rate_hz = max_rate_hz
         self.calibration = calibration or PadCalibration()
-        self._tokens = budget_bytes_per_s * 0.25
-        self._bucket_size = budget_bytes_per_s * 0.25
+        self._tokens = budget_bytes_per_s * _BURST_S
+        self._bucket_size = budget_bytes_per_s * _BURST_S
         self._last_refill: float | None = None
-        self._frame_tokens = _FRAME_BURST
+        self._frame_tokens = self._frame_burst()
         self._sent_times: deque[float] = deque(maxlen=64)
         self._seq = 0
         self._lock = threading.Lock()
@@ -59,6 +60,9 @@ class PadBroadcaster:
         self.frames_sent = 0
         self.frames_skipped = 0
         self.saturated = False
+
+    def _frame_burst(self) -> float:
+        return max(_MIN_FRAME_BURST, self.max_rate_hz * _BURST_S)
 
     def _frame_bytes(self, messages) -> int:
         """Bytes these messages take on the wire (packed unsigned here, plus the signature)."""
@@ -72,7 +76,7 @@ class PadBroadcaster:
             if self._last_refill is not None:
                 dt = max(0.0, now - self._last_refill)
                 self._tokens = min(self._bucket_size, self._tokens + dt * self.budget)
-                self._frame_tokens = min(_FRAME_BURST, self._frame_tokens + dt * self.max_rate_hz)
+                self._frame_tokens = min(self._frame_burst(), self._frame_tokens + dt * self.max_rate_hz)
             self._last_refill = now
             if self._frame_tokens < 1.0:  # over max_rate_hz on average (jitter alone never skips)
                 self.frames_skipped += 1
@@ -95,7 +99,7 @@ class PadBroadcaster:
         return True
 
     def sent_rate_hz(self, now: float) -> float:
-        recent = [t for t in self._sent_times if now - t <= 1.0]
+        recent = [t for t in self._sent_times if now - t < 1.0]  # the last second, half-open
         return float(len(recent))
 
     def send_status(self, health: PadHealth, *, now: float, time_boot_ms: int) -> None:
