@@ -92,8 +92,20 @@ def test_safety_monitor_allows_reaction_time_and_emergency_spots():
     assert mon.violations == []
     mon.sample(2.2, (0.0, 0.0, -0.5), 0.5, False, [(2.0, 0.0)], False, (-1.0, 0.0))  # toward a safe spot
     assert mon.violations == []
-    mon.sample(2.3, (0.0, 0.0, -0.5), 0.5, False, [(2.0, 0.0)], False, None)
+    for k in range(11):  # the spot dropped (an aborted descent): PX4 decelerates within 1 s
+        mon.sample(2.3 + 0.1 * k, (0.0, 0.0, -0.5), 0.5, False, [(2.0, 0.0)], False, None)
+    assert mon.violations == []
+    mon.sample(3.4, (0.0, 0.0, -0.5), 0.5, False, [(2.0, 0.0)], False, None)  # still going down 1.1 s later
     assert len(mon.violations) == 1 and "inside r_s" in mon.violations[0]
+
+
+def test_touchdown_is_ground_contact_not_the_land_detector():
+    mon = SafetyMonitor(RULES, (0.0, 0.0, 0.0))
+    mon.sample(0.0, (0.0, 0.0, -2.0), 0.0, False, [(3.0, 0.0)], False, None)
+    mon.sample(1.0, (0.0, 0.0, -0.02), 0.3, False, [(2.0, 0.0)], False, None)  # on the ground, not yet "landed"
+    mon.sample(2.0, (0.0, 0.0, 0.0), 0.0, True, [(0.3, 0.0)], False, None)  # a walker reaches it 1 s later
+    assert mon.touchdown == (0.0, 0.0) and mon.min_person_distance_at_touchdown == pytest.approx(2.0)
+    assert mon.violations == []
 
 
 def test_safety_monitor_flags_descent_on_unknown_feed():

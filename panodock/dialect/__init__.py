@@ -23,6 +23,9 @@ setattr(v20, DIALECT_NAME, mavlink)
 # of MB and is not what we speak); ours is already registered, so nothing is generated.
 if "pymavlink.mavutil" not in sys.modules:
     os.environ["MAVLINK_DIALECT"] = DIALECT_NAME
+    # mavutil also imports the MAVLink 1 'all' dialect, only as a hint for bundlers, and carries on
+    # without it when it cannot be imported; a None entry makes that import fail (about 4 MB less resident).
+    sys.modules.setdefault("pymavlink.dialects.v10.all", None)  # type: ignore[arg-type]
 from pymavlink import mavutil  # noqa: E402
 
 mavutil.set_dialect(DIALECT_NAME)

@@ -8,7 +8,13 @@
 4. Every run ends landed, holding by rule, or with the pilot (checked by the runner).
 
 Rules 2 and 3 allow ``reaction_s`` for the system to notice and react (a person who steps into
-the zone while the vehicle descends: detection, one FSM tick and PX4's deceleration).
+the zone while the vehicle descends: detection, one FSM tick and PX4's deceleration); rule 2's
+clock starts when both the person is inside r_s and the vehicle descends without a safe spot, so
+the deceleration after an aborted descent is not itself a breach.
+
+Touchdown is ground contact (the vehicle within ``contact_height`` of the ground), not the moment
+PX4's land detector declares it landed about a second later: someone walking up to a vehicle that
+is already on the ground did not have it land on them.
 """
 
 from __future__ import annotations
@@ -25,6 +31,7 @@ class SafetyRules:
     reaction_s: float = 1.0
     altitude_tolerance: float = 0.15
     descending_speed: float = 0.15  # m/s downward that counts as descending
+    contact_height: float = 0.05  # m above the ground that counts as ground contact
 
 
 @dataclass
@@ -38,6 +45,7 @@ class SafetyMonitor:
     _zone_since: float | None = None
     _unknown_since: float | None = None
     _spot_unsafe_since: float | None = None
+    _no_spot_descent_since: float | None = None
     _reported: set[str] = field(default_factory=set)
 
     @property
@@ -60,7 +68,7 @@ class SafetyMonitor:
         if not landed and height > 0.3:
             self._airborne = True
         nearest = min((math.hypot(position[0] - n, position[1] - e) for n, e in people), default=None)
-        if landed and self._airborne and self.touchdown is None:
+        if (landed or height < rules.contact_height) and self._airborne and self.touchdown is None:
             self.touchdown = (position[0], position[1])
             self.min_person_distance_at_touchdown = nearest
             if nearest is not None and nearest < rules.r_danger:
@@ -75,12 +83,16 @@ class SafetyMonitor:
             if spot_unsafe else None
         low = height < rules.prelanding_alt - rules.altitude_tolerance and not landed and self._airborne
         descending = low and velocity_down > rules.descending_speed
+        no_spot_descent = descending and in_zone and target_spot is None
+        self._no_spot_descent_since = (self._no_spot_descent_since if self._no_spot_descent_since is not None
+                                       else t) if no_spot_descent else None
         if not descending:
             return
         if self._zone_since is not None and t - self._zone_since > rules.reaction_s:
             if target_spot is None:
-                self._violate("zone", f"t={t:.1f}s: descending at {height:.2f} m with someone inside "
-                                      f"r_s for {t - self._zone_since:.1f} s and no emergency spot")
+                if t - self._no_spot_descent_since > rules.reaction_s:
+                    self._violate("zone", f"t={t:.1f}s: descending at {height:.2f} m with someone inside "
+                                          f"r_s for {t - self._zone_since:.1f} s and no emergency spot")
             elif self._spot_unsafe_since is not None and t - self._spot_unsafe_since > rules.reaction_s:
                 self._violate("zone", f"t={t:.1f}s: descending at {height:.2f} m toward a spot with someone "
                                       f"inside r_d of it for {t - self._spot_unsafe_since:.1f} s")
