@@ -4,7 +4,9 @@ The air unit (``python -m air.cli``) flies the simulated PX4 in real time; a sim
 eight people packed around the pad so that no landing spot is feasible and the unit re-solves the
 landing problem every second while it hovers. Measured: resident memory (peak VmHWM of the air
 process), start-up time (process spawn to its links running and heartbeating), and the setpoint
-period jitter over 30 s of that hover (|period - 1/rate|, p50/p99).
+period jitter over 30 s of that hover (|period - 1/rate|, p50/p99). The process runs as deployed
+(``PYTHONOPTIMIZE=2``, as in deploy/panodock-air.service); a second, short flight with plain
+Python gives ``rss_mb_plain_python``.
 """
 
 from __future__ import annotations
@@ -18,11 +20,15 @@ import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 MEASURE_S = 30.0
+PLAIN_MEASURE_S = 5.0  # the plain-Python run measures memory only
+# deploy/panodock-air.service runs the unit with PYTHONOPTIMIZE=2 (no docstrings: ~6 MB less)
+DEPLOYED_PYTHONOPTIMIZE = 2
 # A plain 20 Hz sleep loop in its own process, run over the same window: the floor that this
 # machine's scheduler sets for any periodic task (shared cores add tens of ms here).
 _BASELINE = """
@@ -57,7 +63,19 @@ def _vm_hwm_kb(pid: int) -> int | None:
     return None
 
 
-def run(args: argparse.Namespace | None = None) -> dict:
+@dataclass
+class _Flight:
+    hwm_kb: int
+    spawned: float
+    hover_started: float | None
+    exit_code: int | None
+    records: list[dict]
+    setpoint_times: np.ndarray
+    baseline_times: np.ndarray
+
+
+def _fly(measure_s: float, *, python_optimize: int, with_baseline: bool) -> _Flight:
+    """One air-unit process flying the simulated PX4 until it has hovered ``measure_s`` seconds."""
     from panodock.clock import RealClock
     from panodock.sim.closed_loop import free_udp_port
     from panodock.sim.pad_sim import PadSimulator
@@ -66,8 +84,6 @@ def run(args: argparse.Namespace | None = None) -> dict:
     from panodock.sim.scenario import scenario_from_dict
     from panodock.signing import write_new_key
 
-    quick = bool(getattr(args, "quick", False))
-    measure_s = 8.0 if quick else MEASURE_S
     clock = RealClock()
     with tempfile.TemporaryDirectory(prefix="panodock-bench-air-") as tmp:
         tmp_dir = Path(tmp)
@@ -87,7 +103,8 @@ def run(args: argparse.Namespace | None = None) -> dict:
         proc = subprocess.Popen([sys.executable, "-m", "air.cli", "--fcu", f"udpin:127.0.0.1:{fcu_port}",
                                  "--pad", f"udpin:127.0.0.1:{pad_port}", "--key", str(key_path),
                                  "--params", str(params), "--log", str(log), "--setpoint-times", str(times)],
-                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, env={**os.environ})
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                env={**os.environ, "PYTHONOPTIMIZE": str(python_optimize)})
         hwm, hover_started, deadline = 0, None, time.monotonic() + 120
         baseline_file, baseline = tmp_dir / "baseline.txt", None
         try:
@@ -95,7 +112,9 @@ def run(args: argparse.Namespace | None = None) -> dict:
                 hwm = max(hwm, _vm_hwm_kb(proc.pid) or 0)
                 if hover_started is None and log.exists() and '"to": "EMERGENCY_LANDING"' in log.read_text():
                     hover_started = time.monotonic()
-                    baseline = subprocess.Popen([sys.executable, "-c", _BASELINE, str(measure_s), str(baseline_file)])
+                    if with_baseline:
+                        baseline = subprocess.Popen([sys.executable, "-c", _BASELINE, str(measure_s),
+                                                     str(baseline_file)])
                 if hover_started is not None and time.monotonic() - hover_started > measure_s:
                     break
                 time.sleep(0.2)
@@ -113,14 +132,25 @@ def run(args: argparse.Namespace | None = None) -> dict:
         sent = np.array([float(x) for x in times.read_text().split()]) if times.exists() else np.array([])
         base_times = np.array([float(x) for x in baseline_file.read_text().split()]) \
             if baseline_file.exists() else np.array([])
+    return _Flight(hwm, spawned, hover_started, proc.returncode, records, sent, base_times)
+
+
+def run(args: argparse.Namespace | None = None) -> dict:
+    quick = bool(getattr(args, "quick", False))
+    measure_s = 8.0 if quick else MEASURE_S
+    flight = _fly(measure_s, python_optimize=DEPLOYED_PYTHONOPTIMIZE, with_baseline=True)
+    plain = _fly(PLAIN_MEASURE_S, python_optimize=0, with_baseline=False)
+    records, sent, hover_started = flight.records, flight.setpoint_times, flight.hover_started
     started = next((r["monotonic"] for r in records if r.get("event") == "links_started"), None)
     rate = 20.0
     window = sent[sent >= hover_started] if hover_started is not None and sent.size else sent
     jitter_ms = _jitter_ms(window, 1.0 / rate)
-    base_ms = _jitter_ms(base_times, 0.05)
+    base_ms = _jitter_ms(flight.baseline_times, 0.05)
     return {
-        "rss_mb": round(hwm / 1024, 1),
-        "startup_s": round(started - spawned, 3) if started is not None else None,
+        "rss_mb": round(flight.hwm_kb / 1024, 1),
+        "python_optimize": DEPLOYED_PYTHONOPTIMIZE,
+        "rss_mb_plain_python": round(plain.hwm_kb / 1024, 1),
+        "startup_s": round(started - flight.spawned, 3) if started is not None else None,
         "setpoint_jitter_p50_ms": round(float(np.percentile(jitter_ms, 50)), 3),
         "setpoint_jitter_p99_ms": round(float(np.percentile(jitter_ms, 99)), 3),
         "baseline_sleep_jitter_p50_ms": round(float(np.percentile(base_ms, 50)), 3),
@@ -128,7 +158,7 @@ def run(args: argparse.Namespace | None = None) -> dict:
         "setpoint_period_max_ms": round(float(np.max(np.diff(window))) * 1000, 2) if window.size > 2 else None,
         "setpoint_rate_hz": round((window.size - 1) / (window[-1] - window[0]), 2) if window.size > 2 else None,
         "measured_s": round(float(window[-1] - window[0]), 1) if window.size > 2 else 0.0,
-        "shutdown_exit_code": proc.returncode,
+        "shutdown_exit_code": flight.exit_code,
         "shutdown_commanded_hold": any(r.get("event") == "shutdown" for r in records),
         "goals": {"rss_mb": 80, "startup_s": 1.5, "setpoint_jitter_p99_ms": 5},
     }

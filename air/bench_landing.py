@@ -143,7 +143,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
 def main() -> None:
     import json
 
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").split("\n", 1)[0] or None)
     parser.add_argument("--quick", action="store_true", help=f"{QUICK_SCENES} scenes per count")
     parser.add_argument("--seed", type=int, default=0)
     print(json.dumps(run(parser.parse_args()), indent=2, sort_keys=True))

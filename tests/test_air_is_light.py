@@ -1,15 +1,20 @@
-"""The air unit imports and flies with torch, OpenCV and the other ground-only packages absent."""
+"""The air unit imports and flies with torch, OpenCV and the other ground-only packages absent, and
+as deployed (PYTHONOPTIMIZE=2: no docstrings, no asserts)."""
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 import textwrap
 
+import pytest
+
 BLOCKED = ("torch", "cv2", "xgboost", "sklearn", "onnxruntime", "matplotlib", "pycocotools")
 
 
-def test_air_unit_runs_without_ground_packages():
+@pytest.mark.parametrize("optimize", ["0", "2"])
+def test_air_unit_runs_without_ground_packages(optimize):
     script = textwrap.dedent(f"""
         import sys
         for name in {BLOCKED!r}:
@@ -19,14 +24,16 @@ def test_air_unit_runs_without_ground_packages():
         from panodock.sim.lockstep_loop import run_lockstep
         from panodock.sim.scenario import load_scenario
         result = run_lockstep(load_scenario("person_stays"), seed=0, mission_factory=Mission)
-        assert result.outcome == "landed" and result.violations == [], result
+        if result.outcome != "landed" or result.violations:
+            raise SystemExit(f"bad flight: {{result}}")
         loaded = sorted(n for n in {BLOCKED!r} if sys.modules.get(n) is not None)
         print("ok", loaded)
     """)
-    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    env = {**os.environ, "PYTHONOPTIMIZE": optimize}
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=180, env=env)
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "ok []"
     cli = subprocess.run([sys.executable, "-c", "import sys\n" + "".join(
         f"sys.modules[{n!r}] = None\n" for n in BLOCKED) + "from air.cli import main\nmain(['--help'])"],
-        capture_output=True, text=True, timeout=60)
+        capture_output=True, text=True, timeout=60, env=env)
     assert cli.returncode == 0 and "--fcu" in cli.stdout

@@ -31,7 +31,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                 if exc.name and module_name.startswith(exc.name):
                     continue  # not built yet
                 raise
-            t = targets_sub.add_parser(target, help=(module.__doc__ or "").strip().splitlines()[0],
+            t = targets_sub.add_parser(target, help=((module.__doc__ or "").strip().splitlines() or [target])[0],
                                        description=module.__doc__,
                                        formatter_class=argparse.RawDescriptionHelpFormatter)
             module.add_arguments(t)
