@@ -3,7 +3,8 @@
 What lives here is what both variants do the same way: the INIT handshake (stream, OFFBOARD, arm,
 with retries and back-off), take-off and waypoints, the landing mechanics (an offboard descent
 ramp, or PX4's own land mode), touchdown and disarm, pilot takeover, PX4 link loss, command
-tracking, and the event log. Each variant adds the logic of its landing-zone states.
+tracking (``air.mission_commands``), and the event log. Each variant adds the logic of its
+landing-zone states.
 
 Decisions
 ---------
@@ -33,9 +34,9 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
+from air.mission_commands import CommandBook, CommandSlot
 from air.mission_types import (
     LANDED_IN_AIR,
     LANDED_LANDING,
@@ -91,31 +92,6 @@ def r3p(point: tuple[float, ...] | None) -> list[float] | None:
     return None if point is None else [r3(v) for v in point]
 
 
-@dataclass
-class CommandSlot:
-    """One kind of command: attempts, the outstanding request and its result."""
-
-    kind: CommandKind
-    max_attempts: int
-    attempts: int = 0
-    sent_at: float | None = None
-    accepted_at: float | None = None
-    next_try: float = -math.inf
-    last_detail: str = ""
-
-    @property
-    def pending(self) -> bool:
-        return self.sent_at is not None
-
-    @property
-    def exhausted(self) -> bool:
-        return not self.pending and self.accepted_at is None and self.attempts >= self.max_attempts
-
-    def due(self, t: float) -> bool:
-        idle = not self.pending and self.accepted_at is None
-        return idle and self.attempts < self.max_attempts and t >= self.next_try
-
-
 class MissionBase:
     """Shared plumbing of the mission state machines; see the module docstring.
 
@@ -141,8 +117,8 @@ class MissionBase:
         self._events: list[Event] = []
         self._out_events: list[Event] = []
         self._out_commands: list[CommandRequest] = []
-        self._results: list[tuple[CommandKind, bool, float, str]] = []
-        self._slots: dict[CommandKind, CommandSlot] = {}
+        self._commands = CommandBook(max_attempts=config.offboard_retries + 1, timeout_s=config.command_timeout_s,
+                                     backoff_s=config.offboard_backoff_s, note=self._note)
         self._t: float | None = None
         self._centre: Point3 | None = None
         self._home: Point3 | None = None
@@ -211,7 +187,7 @@ class MissionBase:
         if isinstance(t, bool) or not isinstance(t, (int, float)) or not math.isfinite(t):
             raise ValueError(f"t must be a finite number of seconds, got {t!r}")
         if self._state not in TERMINAL_STATES:
-            self._results.append((kind, accepted, float(t), str(detail)))
+            self._commands.report(kind, accepted, float(t), str(detail))
 
     def step(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> Decision:
         """Advance to ``vehicle.t`` and say what to stream and send now."""
@@ -224,11 +200,10 @@ class MissionBase:
         self._t = vehicle.t
         self._out_events, self._out_commands = [], []
         if self._state in TERMINAL_STATES:
-            self._results.clear()
+            self._commands.drop_reports()
             return Decision(None)
         self._observe_feed(vehicle, feed)
-        self._apply_command_results()
-        self._expire_commands()
+        self._commands.settle(self._t)
         if not (vehicle.connected and vehicle.position is not None):
             if self._link_up:
                 self._note("PX4 link lost (no fresh heartbeat or no position): repeating the last setpoint, "
@@ -347,54 +322,15 @@ class MissionBase:
 
     # ------------------------------------------------------------------------------- commands
     def _slot(self, kind: CommandKind) -> CommandSlot:
-        if kind not in self._slots:
-            self._slots[kind] = CommandSlot(kind, self._config.offboard_retries + 1)
-        return self._slots[kind]
+        return self._commands.slot(kind)
 
     def _can_ask(self, kind: CommandKind) -> bool:
         """Whether a command of ``kind`` has tries left."""
-        return not self._slot(kind).exhausted
+        return self._commands.can_ask(kind)
 
     def _ask(self, kind: CommandKind, reason: str) -> None:
-        slot = self._slot(kind)
         assert self._t is not None
-        slot.attempts += 1
-        slot.sent_at = self._t
-        self._out_commands.append(CommandRequest(kind, f"{reason} (attempt {slot.attempts} of {slot.max_attempts})"))
-
-    def _apply_command_results(self) -> None:
-        results, self._results = self._results, []
-        for kind, accepted, t, detail in results:
-            slot = self._slots.get(kind)
-            if slot is None or not slot.pending:
-                continue
-            if accepted:
-                slot.sent_at = None
-                slot.accepted_at = t
-            else:
-                self._command_failed(slot, t, detail or "denied")
-
-    def _expire_commands(self) -> None:
-        assert self._t is not None
-        timeout = self._config.command_timeout_s
-        for slot in self._slots.values():
-            if slot.sent_at is not None and self._t - slot.sent_at >= timeout:
-                self._command_failed(slot, self._t, f"no COMMAND_ACK within {timeout:g} s")
-
-    def _command_failed(self, slot: CommandSlot, t: float, detail: str) -> None:
-        slot.sent_at = None
-        slot.accepted_at = None
-        slot.last_detail = detail
-        name = slot.kind.name
-        data = {"command": slot.kind.value, "attempt": slot.attempts, "of": slot.max_attempts, "detail": detail}
-        if slot.attempts >= slot.max_attempts:
-            self._note(f"{name} not accepted (attempt {slot.attempts} of {slot.max_attempts}): {detail}; "
-                       "no tries left", "command_failed", data)
-            return
-        wait = self._config.offboard_backoff_s * 2 ** (slot.attempts - 1)
-        slot.next_try = t + wait
-        self._note(f"{name} not accepted (attempt {slot.attempts} of {slot.max_attempts}): {detail}; "
-                   f"next try in {wait:g} s", "command_failed", {**data, "retry_in_s": wait})
+        self._out_commands.append(self._commands.ask(kind, reason, self._t))
 
     # ------------------------------------------------------------------ takeover, disarm checks
     def _mode_is_ours(self, vehicle: VehicleSnapshot) -> bool:
@@ -445,7 +381,7 @@ class MissionBase:
             return
         if offboard.accepted_at is None or not in_offboard:
             if offboard.accepted_at is not None and t - offboard.accepted_at >= cfg.command_timeout_s:
-                self._command_failed(offboard, t, f"accepted but the main mode still shows {vehicle.main_mode} "
+                self._commands.failed(offboard, t, f"accepted but the main mode still shows {vehicle.main_mode} "
                                      f"after {cfg.command_timeout_s:g} s")
             if offboard.exhausted:
                 self._go(State.ABORTED, f"OFFBOARD refused {offboard.attempts} times (last: {offboard.last_detail}): "
@@ -454,7 +390,7 @@ class MissionBase:
                 self._ask(CommandKind.SET_OFFBOARD, f"setpoints streamed for {t - self._stream_since:.2f} s")
             return
         if arm.accepted_at is not None and not vehicle.armed and t - arm.accepted_at >= cfg.command_timeout_s:
-            self._command_failed(arm, t, f"accepted but not armed after {cfg.command_timeout_s:g} s")
+            self._commands.failed(arm, t, f"accepted but not armed after {cfg.command_timeout_s:g} s")
         if arm.exhausted:
             self._go(State.ABORTED, f"arming refused {arm.attempts} times (last: {arm.last_detail}): not flying",
                      "arm_refused", {"attempts": arm.attempts})
