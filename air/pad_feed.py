@@ -6,6 +6,11 @@ vehicle's local NED with the pad position. The feed is *unknown* (never "clear")
 arrived, the newest is older than the feed timeout, the pad's status is missing or not healthy, or
 the pad id does not match. Unsigned or badly signed frames never get this far (the link drops and
 counts them).
+
+A frame's age is the time since it arrived, plus its age on the pad when sent (capture to
+publish), plus its time on the radio. The last is measured with the pad's clock: the feed sends
+TIMESYNC to the pad once a second (``panodock.timesync``); until the pad has answered, the radio's
+part is taken as zero (a pad that never answers is judged as before).
 """
 
 from __future__ import annotations
@@ -18,6 +23,9 @@ from panodock.clock import Clock, PeriodicTask, RealClock
 from panodock.dialect import mavlink
 from panodock.link import MavLink
 from panodock.persons_codec import FrameAssembler, PersonsFrame
+from panodock.timesync import PadClock
+
+TIMESYNC_PERIOD_S = 1.0
 
 STATUS_TIMEOUT_S = 3.0
 
@@ -32,14 +40,15 @@ class PadStatus:
 
 
 def judge_feed(now: float, frame: PersonsFrame | None, frame_received_at: float | None,
-               status: PadStatus | None, *, feed_timeout_s: float,
+               status: PadStatus | None, *, feed_timeout_s: float, transit_s: float = 0.0,
                pad_position: tuple[float, float, float] | None) -> FeedSnapshot:
     """Pure: what the air unit may conclude from the newest frame and status it has."""
     if frame is None or frame_received_at is None:
         return FeedSnapshot(False, "no pad data yet")
-    age = max(0.0, now - frame_received_at) + frame.latency_ms / 1000.0
+    age = max(0.0, now - frame_received_at) + frame.latency_ms / 1000.0 + transit_s
     if age > feed_timeout_s:
-        return FeedSnapshot(False, f"stale ({age:.2f} s old)", age_s=age, frame_seq=frame.frame_seq)
+        radio = f", {transit_s:.2f} s of it on the radio" if transit_s >= 0.005 else ""
+        return FeedSnapshot(False, f"stale ({age:.2f} s old{radio})", age_s=age, frame_seq=frame.frame_seq)
     if status is None or now - status.received_at > STATUS_TIMEOUT_S:
         return FeedSnapshot(False, "no pad status", age_s=age, frame_seq=frame.frame_seq)
     if status.health != mavlink.PANODOCK_PAD_HEALTH_HEALTHY:
@@ -81,7 +90,10 @@ class PadFeed:
         self.foreign_system = 0
         self._frame: PersonsFrame | None = None
         self._frame_at: float | None = None
+        self._frame_transit_s = 0.0
         self._status: PadStatus | None = None
+        self.pad_clock = PadClock()
+        self._next_timesync: float | None = None
         self._lock = threading.Lock()
         self._poller = PeriodicTask(self._poll_once, poll_period_s, clock=self.clock, name="pad-feed")
 
@@ -95,11 +107,16 @@ class PadFeed:
     def snapshot(self, now: float | None = None) -> FeedSnapshot:
         now = self.clock.now() if now is None else now
         with self._lock:
-            return judge_feed(now, self._frame, self._frame_at, self._status,
-                              feed_timeout_s=self.feed_timeout_s, pad_position=self.pad_position)
+            return judge_feed(now, self._frame, self._frame_at, self._status, feed_timeout_s=self.feed_timeout_s,
+                              transit_s=self._frame_transit_s, pad_position=self.pad_position)
 
     def handle(self, msg, now: float) -> None:
         kind = msg.get_type()
+        if kind == "TIMESYNC":
+            if msg.tc1 != 0 and (not self.pad_sysid or msg.get_srcSystem() == self.pad_sysid):
+                with self._lock:
+                    self.pad_clock.answer(msg.ts1, msg.tc1, now)
+            return
         if kind not in ("PANODOCK_PERSONS", "PANODOCK_PAD_STATUS"):
             return
         if self.pad_id and msg.pad_id != self.pad_id:
@@ -121,12 +138,25 @@ class PadFeed:
                     and now - (self._frame_at or now) < self.feed_timeout_s:
                 return  # reordered: an older frame than the one we have
             self._frame, self._frame_at = frame, now
+            self._frame_transit_s = self.pad_clock.transit_s(frame.time_boot_ms / 1000.0, now) or 0.0
             self.frames_received += 1
+
+    def ask_pad_time(self, now: float) -> None:
+        """Send a TIMESYNC request to the pad (``now`` on this feed's clock)."""
+        ts1 = PadClock.request_ts1(now)
+        with self._lock:
+            self.pad_clock.sent(ts1)
+        self.link.send(mavlink.MAVLink_timesync_message(0, ts1))
 
     def _poll_once(self) -> None:
         now = self.clock.now()
-        for msg in self.link.poll():
-            self.handle(msg, now)
+        if self._next_timesync is None or now >= self._next_timesync:
+            self._next_timesync = now + TIMESYNC_PERIOD_S
+            self.ask_pad_time(now)
+        messages = self.link.poll()
+        received = self.clock.now()
+        for msg in messages:
+            self.handle(msg, received)
 
 
 def _seq_older(a: int, b: int) -> bool:

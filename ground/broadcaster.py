@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from panodock.dialect import mavlink
 from panodock.link import MavLink
 from panodock.persons_codec import PadPerson, PersonsFrame, encode_frame
+from panodock.timesync import timesync_answer
 
 _SIGNATURE = 13
 _BURST_S = 0.25  # both caps let this much through back to back (a backlog after a stall)
@@ -96,6 +97,15 @@ class PadBroadcaster:
             self.frames_sent += 1
         for m in messages:
             self.link.send(m)
+        return True
+
+    def answer_timesync(self, msg, *, pad_time_s: float) -> bool:
+        """Answer a TIMESYNC request with the pad's time since boot (the clock of ``time_boot_ms``),
+        so that the drone can tell how long frames spend on the radio; False if it was not a request."""
+        answer = timesync_answer(msg.tc1, msg.ts1, pad_time_s)
+        if answer is None:
+            return False
+        self.link.send(mavlink.MAVLink_timesync_message(*answer))
         return True
 
     def sent_rate_hz(self, now: float) -> float:

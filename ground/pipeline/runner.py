@@ -275,7 +275,9 @@ class GroundPipeline:
             return
         for msg in link.poll():
             kind = msg.get_type()
-            if kind == "PANODOCK_LANDING_STATE":
+            if kind == "TIMESYNC" and self.parts.broadcaster is not None:
+                self.parts.broadcaster.answer_timesync(msg, pad_time_s=self.clock.now() - self._started_at)
+            elif kind == "PANODOCK_LANDING_STATE":
                 self.landing_state = msg
                 if self.parts.mqtt is not None:
                     from ground.mqtt import landing_state_payload

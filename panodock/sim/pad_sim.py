@@ -1,7 +1,7 @@
 """A simulated pad: the ground unit's broadcaster fed by a :class:`PadWorld` instead of a camera.
 
 It sends PANODOCK_PERSONS for every simulated frame (signed) and PANODOCK_PAD_STATUS at 1 Hz over
-real UDP, learns the air unit's mission state from its PANODOCK_LANDING_STATE messages (scenario
+real UDP, answers TIMESYNC on the time base of its messages, learns the air unit's mission state from its PANODOCK_LANDING_STATE messages (scenario
 triggers such as "when the vehicle starts hovering"), and plays the scenario's pad events:
 silence, ill health, and a spoofer that sends unsigned "nobody here" frames.
 """
@@ -66,7 +66,7 @@ class PadSimulator:
             while not self._stop.is_set() and not getattr(clock, "stopped", False):
                 now = clock.now()
                 t = now - start
-                self._read_landing_states(t)
+                self._read_link(t, start)
                 boot_ms = int(t * 1000)
                 if now >= next_status:
                     next_status += 1.0
@@ -98,9 +98,11 @@ class PadSimulator:
             boot_ms, 0, 2**31 - 1, 2**31 - 1, 0, 3000, 10, 320, 320, 320, 0, 60, self.pad_id,
             mavlink.PANODOCK_PAD_HEALTH_HEALTHY, 30))
 
-    def _read_landing_states(self, t: float) -> None:
+    def _read_link(self, t: float, start: float) -> None:
         for msg in self.link.poll():
-            if msg.get_type() == "PANODOCK_LANDING_STATE":
+            if msg.get_type() == "TIMESYNC" and self.world.pad_sends(t):
+                self.broadcaster.answer_timesync(msg, pad_time_s=self.clock.now() - start)
+            elif msg.get_type() == "PANODOCK_LANDING_STATE":
                 name = STATE_NAMES.get(msg.state)
                 if name and (not self.states_seen or self.states_seen[-1][1] != name):
                     self.states_seen.append((t, name))
