@@ -47,3 +47,13 @@ def test_camera_perception_through_the_ground_pipeline(name, fcu_url):
                                                perception="camera"))
     assert result.violations == []
     assert expectation_problems(result, scenario.expect) == []
+
+
+def test_camera_perception_with_the_shipped_detector_network(fcu_url):
+    """The same with the shipped YOLOv7-tiny (ONNX Runtime) instead of the renderer's labels."""
+    scenario = load_scenario("person_stays")
+    result = run_scenario(scenario, RunOptions(seed=2, lockstep=fcu_url is None, fcu_url=fcu_url,
+                                               perception="camera", detector="yolo"))
+    assert result.violations == []
+    assert expectation_problems(result, scenario.expect) == []
+

@@ -34,6 +34,28 @@ def test_a_slower_pipeline_repeats_its_newest_result():
     assert camera.last.seq == 1
     with pytest.raises(ValueError):
         CameraPerception(world, rate_hz=0.0)
+    with pytest.raises(ValueError, match="'oracle', 'yolo' or a Detector"):
+        CameraPerception(world, detector="ssd")
+
+
+def test_the_shipped_network_sees_the_person_in_a_rendered_frame():
+    world = PadWorld(load_scenario("person_stays"), seed=0)
+    camera = CameraPerception(world, seed=2, size=(320, 320), detector="yolo")
+    assert camera.processor.detector.name == "yolo/onnx"
+    frame = camera.render(20.0)
+    (label,) = frame.truth
+    cx, cy, w, h = (v * 320 for v in label.box)  # normalised centre and size
+    ref = (cx - w / 2, cy - h / 2, cx + w / 2, cy + h / 2)
+    boxes = camera.processor.detect(frame)
+    best = max(boxes, key=lambda b: _iou(b, ref))
+    assert _iou(best, ref) > 0.5 and best.score >= 0.4
+
+
+def _iou(box, ref) -> float:
+    x1, y1, x2, y2 = max(box.x1, ref[0]), max(box.y1, ref[1]), min(box.x2, ref[2]), min(box.y2, ref[3])
+    inter = max(0.0, x2 - x1) * max(0.0, y2 - y1)
+    union = (box.x2 - box.x1) * (box.y2 - box.y1) + (ref[2] - ref[0]) * (ref[3] - ref[1]) - inter
+    return inter / union if union > 0 else 0.0
 
 
 def test_closed_loop_with_camera_perception_lands_away_from_the_person(monkeypatch):

@@ -27,6 +27,12 @@ WEIGHT_SUFFIXES = (".pt", ".pth", ".safetensors", ".npz")
 BACKENDS = ("torch", "onnx", "tensorrt")
 
 
+# The network that ships in the package: YOLOv7-tiny trained on synthetic pad frames, exported for
+# ONNX Runtime at its evaluated input size (ground/detector/weights/*.eval_320.json).
+SHIPPED_DETECTOR = Path(__file__).resolve().parents[1] / "detector" / "weights" / "yolov7_tiny_synth_320.onnx"
+SHIPPED_INPUT_SIZE = 320
+
+
 class DetectorUnavailable(RuntimeError):
     """The detector could not be built (weights missing, backend not installed, bad file)."""
 

@@ -4,7 +4,8 @@
 (``perceive(t) -> tuple[PadPerson, ...]``): for the frame captured at ``t - latency`` it places
 every person of the scenario where the world says they are, renders the fisheye frame with the
 synthetic renderer, and runs the real stages on it: a detector (the oracle by default, with the
-scenario's miss rate and a little box noise, or any :class:`~ground.pipeline.types.Detector`),
+scenario's miss rate and a little box noise; ``"yolo"``, the shipped YOLOv7-tiny through ONNX
+Runtime; or any :class:`~ground.pipeline.types.Detector`),
 the circle filter, the distance model, eq. 2 through the calibration and yaw, and the tracker with
 the scenario's hold time. What the drone then gets has the pipeline's own errors (box geometry,
 distance regression, occlusion, people leaving the frame), not a noise model's.
@@ -20,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from ground.pipeline.detectors import OracleDetector
+from ground.pipeline.detectors import SHIPPED_DETECTOR, SHIPPED_INPUT_SIZE, OracleDetector, build_yolo_detector
 from ground.pipeline.stages import FrameProcessor
 from ground.pipeline.types import CameraFrame, Detector, DistanceEstimator, ProcessedFrame
 from ground.synth.paths import Track
@@ -43,7 +44,9 @@ class CameraPerception:
     size
         Rendered frame size; smaller renders faster (the features are scale-free).
     detector
-        Defaults to an :class:`OracleDetector` with the scenario's miss rate.
+        ``"oracle"`` (the default: an :class:`OracleDetector` with the scenario's miss rate),
+        ``"yolo"`` (the shipped network, :data:`~ground.pipeline.detectors.SHIPPED_DETECTOR`), or a
+        :class:`~ground.pipeline.types.Detector`.
     distance
         Defaults to the shipped distance model.
     rate_hz
@@ -52,7 +55,7 @@ class CameraPerception:
     """
 
     def __init__(self, world: Any, *, seed: int = 0, size: tuple[int, int] = (480, 480), kind: str = "outdoor",
-                 detector: Detector | None = None, distance: DistanceEstimator | None = None,
+                 detector: Detector | str = "oracle", distance: DistanceEstimator | None = None,
                  box_noise: float = 0.02, gate_m: float = 1.5, rate_hz: float | None = None) -> None:
         if rate_hz is not None and rate_hz <= 0:
             raise ValueError(f"rate must be positive, got {rate_hz}")
@@ -73,9 +76,16 @@ class CameraPerception:
             from ground.distance import load_default_model
 
             distance = load_default_model()
+        if detector == "oracle":
+            detector = OracleDetector(miss_rate=cfg.miss_rate, box_noise=box_noise, seed=seed)
+        elif detector == "yolo":
+            detector = build_yolo_detector(SHIPPED_DETECTOR, backend="onnx", input_size=SHIPPED_INPUT_SIZE,
+                                           camera=self.camera, threads=1)
+        elif isinstance(detector, str):
+            raise ValueError(f"detector must be 'oracle', 'yolo' or a Detector, not {detector!r}")
         self.processor = FrameProcessor(
-            detector or OracleDetector(miss_rate=cfg.miss_rate, box_noise=box_noise, seed=seed), distance,
-            self.camera, PersonTracker(TrackerConfig(hold_s=cfg.track_hold_s, gate_m=gate_m)), conf_threshold=0.0)
+            detector, distance, self.camera,
+            PersonTracker(TrackerConfig(hold_s=cfg.track_hold_s, gate_m=gate_m)), conf_threshold=0.0)
         self.last: ProcessedFrame | None = None
 
     def _tracks(self, t: float) -> tuple[Track, ...]:

@@ -36,6 +36,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--perception", choices=("truth", "camera"), default="truth",
                    help="truth: ground truth through the error model; camera: rendered fisheye frames "
                         "through the ground unit's pipeline (detector, distance, localization, tracking)")
+    p.add_argument("--detector", choices=("oracle", "yolo"), default="oracle",
+                   help="with --perception camera: the renderer's labels with the scenario's miss rate "
+                        "(oracle), or the shipped YOLOv7-tiny network through ONNX Runtime (yolo)")
     p.add_argument("--faults", default=None, metavar="SPEC",
                    help="link faults, e.g. 'pad:loss=0.3,delay=0.2,jitter=0.05;fcu:loss=0.1,outage=1.5,every=8' "
                         "(keys: loss dup reorder corrupt delay jitter reorder_s outage every at)")
@@ -108,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
                   flush=True)
     options = RunOptions(seed=args.seed, lockstep=args.lockstep, alpha=args.alpha, fcu_url=args.fcu,
                          event_log=args.log, noise=args.noise, faults=faults, restarts=restarts,
-                         perception=args.perception)
+                         perception=args.perception, detector=args.detector)
     result = run_scenario(scenario, options)
     body = result.to_json()
     body["expectation_problems"] = expectation_problems(result, scenario.expect)

@@ -97,6 +97,7 @@ class RunOptions:
     restarts: tuple[Restart, ...] = ()  # units killed and started again mid-flight
     px4_params: tuple[tuple[str, float], ...] = ()  # simulated PX4 parameter overrides
     perception: str = "truth"  # "truth" (error model) or "camera" (rendered frames + ground pipeline)
+    detector: str = "oracle"  # with camera perception: "oracle" (the renderer's labels) or "yolo" (shipped network)
 
 
 def _key_file(directory: Path) -> bytes:
@@ -242,7 +243,8 @@ def _perception(options: RunOptions, world: PadWorld):
     if options.perception == "camera":
         from ground.pipeline.sim_camera import CameraPerception
 
-        return CameraPerception(world, seed=options.seed, size=(320, 320), rate_hz=15.0).perceive
+        return CameraPerception(world, seed=options.seed, size=(320, 320), rate_hz=15.0,
+                                detector=options.detector).perceive
     raise ValueError(f"perception must be 'truth' or 'camera', not {options.perception!r}")
 
 
