@@ -5,8 +5,9 @@ eight people packed around the pad so that no landing spot is feasible and the u
 landing problem every second while it hovers. Measured: resident memory (peak VmHWM of the air
 process), start-up time (process spawn to its links running and heartbeating), and the setpoint
 period jitter over 30 s of that hover (|period - 1/rate|, p50/p99). The process runs as deployed
-(``PYTHONOPTIMIZE=2``, as in deploy/panodock-air.service); a second, short flight with plain
-Python gives ``rss_mb_plain_python``.
+(``PYTHONOPTIMIZE=2`` and ``--rt-priority 20``, as in deploy/panodock-air.service, where granted);
+a second, short flight with plain Python gives ``rss_mb_plain_python``. The baseline sleep loop runs
+at normal priority.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ MEASURE_S = 30.0
 PLAIN_MEASURE_S = 5.0  # the plain-Python run measures memory only
 # deploy/panodock-air.service runs the unit with PYTHONOPTIMIZE=2 (no docstrings: ~6 MB less)
 DEPLOYED_PYTHONOPTIMIZE = 2
+DEPLOYED_RT_PRIORITY = 20  # --rt-priority in the same unit (SCHED_FIFO for the setpoint thread)
 # A plain 20 Hz sleep loop in its own process, run over the same window: the floor that this
 # machine's scheduler sets for any periodic task (shared cores add tens of ms here).
 _BASELINE = """
@@ -74,7 +76,7 @@ class _Flight:
     baseline_times: np.ndarray
 
 
-def _fly(measure_s: float, *, python_optimize: int, with_baseline: bool) -> _Flight:
+def _fly(measure_s: float, *, python_optimize: int, realtime_priority: int, with_baseline: bool) -> _Flight:
     """One air-unit process flying the simulated PX4 until it has hovered ``measure_s`` seconds."""
     from panodock.clock import RealClock
     from panodock.sim.closed_loop import free_udp_port
@@ -102,7 +104,8 @@ def _fly(measure_s: float, *, python_optimize: int, with_baseline: bool) -> _Fli
         spawned = time.monotonic()
         proc = subprocess.Popen([sys.executable, "-m", "air.cli", "--fcu", f"udpin:127.0.0.1:{fcu_port}",
                                  "--pad", f"udpin:127.0.0.1:{pad_port}", "--key", str(key_path),
-                                 "--params", str(params), "--log", str(log), "--setpoint-times", str(times)],
+                                 "--params", str(params), "--log", str(log), "--setpoint-times", str(times),
+                                 "--rt-priority", str(realtime_priority)],
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                 env={**os.environ, "PYTHONOPTIMIZE": str(python_optimize)})
         hwm, hover_started, deadline = 0, None, time.monotonic() + 120
@@ -138,8 +141,9 @@ def _fly(measure_s: float, *, python_optimize: int, with_baseline: bool) -> _Fli
 def run(args: argparse.Namespace | None = None) -> dict:
     quick = bool(getattr(args, "quick", False))
     measure_s = 8.0 if quick else MEASURE_S
-    flight = _fly(measure_s, python_optimize=DEPLOYED_PYTHONOPTIMIZE, with_baseline=True)
-    plain = _fly(PLAIN_MEASURE_S, python_optimize=0, with_baseline=False)
+    flight = _fly(measure_s, python_optimize=DEPLOYED_PYTHONOPTIMIZE, realtime_priority=DEPLOYED_RT_PRIORITY,
+                  with_baseline=True)
+    plain = _fly(PLAIN_MEASURE_S, python_optimize=0, realtime_priority=0, with_baseline=False)
     records, sent, hover_started = flight.records, flight.setpoint_times, flight.hover_started
     started = next((r["monotonic"] for r in records if r.get("event") == "links_started"), None)
     rate = 20.0
@@ -149,6 +153,8 @@ def run(args: argparse.Namespace | None = None) -> dict:
     return {
         "rss_mb": round(flight.hwm_kb / 1024, 1),
         "python_optimize": DEPLOYED_PYTHONOPTIMIZE,
+        "setpoint_scheduling": next((r.get("scheduling") for r in records if r.get("event") == "setpoint_thread"),
+                                    "normal"),
         "rss_mb_plain_python": round(plain.hwm_kb / 1024, 1),
         "startup_s": round(started - flight.spawned, 3) if started is not None else None,
         "setpoint_jitter_p50_ms": round(float(np.percentile(jitter_ms, 50)), 3),

@@ -26,6 +26,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="mission waypoints: CSV of north,east,down offsets from the pad, or a QGC .plan")
     p.add_argument("--log", type=Path, default=Path("air_events.jsonl"), help="event log (JSON lines)")
     p.add_argument("--sysid", type=int, default=None, help="MAVLink system id of the companion (default PDA_SYSID)")
+    p.add_argument("--rt-priority", type=int, default=0, metavar="N",
+                   help="run the setpoint thread SCHED_FIFO at priority N (1-99; needs CAP_SYS_NICE or "
+                        "LimitRTPRIO in the systemd unit; refused: logged, and it runs as before). 0 = off")
     p.add_argument("--setpoint-times", type=Path, default=None,
                    help="diagnostics: write the monotonic send time of every setpoint to this file at exit")
 
@@ -52,6 +55,10 @@ def run(args: argparse.Namespace) -> int:
                       file=sys.stderr)
                 return 2
             signing = SigningConfig(load_key(args.key))
+        if not 0 <= args.rt_priority <= 99:
+            print(f"panodock air: error: --rt-priority must be 0 (off) to 99, got {args.rt_priority}",
+                  file=sys.stderr)
+            return 2
         sysid = args.sysid or int(values["PDA_SYSID"])
         fcu = MavLink(args.fcu, source_system=sysid, source_component=AIR_COMPONENT_ID)
         pad = MavLink(args.pad, source_system=sysid, source_component=AIR_COMPONENT_ID, signing=signing)
@@ -59,7 +66,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"panodock air: error: {exc}", file=sys.stderr)
         return 2
     companion = Companion(fcu=fcu, pad=pad, store=store, event_log=JsonLinesLog(args.log),
-                          waypoints=waypoints)
+                          waypoints=waypoints, realtime_priority=args.rt_priority)
 
     def on_signal(signum, _frame) -> None:
         companion.request_stop()

@@ -70,7 +70,7 @@ class Companion:
     def __init__(self, *, fcu: MavLink, pad: MavLink, store: ParamStore, clock: Clock | None = None,
                  event_log: JsonLinesLog | None = None,
                  waypoints: tuple[tuple[float, float, float], ...] = (),
-                 mission_factory: Callable[..., object] | None = None) -> None:
+                 mission_factory: Callable[..., object] | None = None, realtime_priority: int = 0) -> None:
         if store.table is not AIR_PARAMS:
             raise ValueError("Companion needs the air unit's parameter store")
         self.clock = clock or RealClock()
@@ -83,7 +83,7 @@ class Companion:
         self.feed = PadFeed(pad, feed_timeout_s=self.values["PDA_FEED_TMO"],
                             pad_id=int(self.values["PDA_PAD_ID"]), pad_sysid=int(self.values["PDA_PAD_SYSID"]),
                             clock=self.clock)
-        self.streamer = SetpointStreamer(self.vehicle, self.values["PDA_SP_RATE"])
+        self.streamer = SetpointStreamer(self.vehicle, self.values["PDA_SP_RATE"], realtime_priority=realtime_priority)
         self.log = event_log or JsonLinesLog(None)
         self.waypoints = waypoints
         self._mission_factory = mission_factory
@@ -147,6 +147,9 @@ class Companion:
             self.mission = self._make_mission(pad_position)
             self.log.write({"t": self.clock.now(), "event": "start", "pad_position": pad_position})
             self.streamer.start()
+            if self.streamer.task.realtime_priority:
+                self.log.write({"t": self.clock.now(), "event": "setpoint_thread",
+                                "scheduling": self.streamer.task.wait_realtime_result()})
             period = 1.0 / TICK_HZ
             next_t = self.clock.now()
             while not self._stopped() and (deadline is None or self.clock.now() < deadline):

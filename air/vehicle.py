@@ -282,12 +282,17 @@ class Px4Vehicle:
 class SetpointStreamer:
     """Streams the current setpoint at ``rate_hz`` from its own thread; None = send nothing."""
 
-    def __init__(self, vehicle: Px4Vehicle, rate_hz: float) -> None:
+    def __init__(self, vehicle: Px4Vehicle, rate_hz: float, *, realtime_priority: int = 0) -> None:
         self._vehicle = vehicle
         self._setpoint: Setpoint | None = None
         self.sent_times: list[float] = []
         self.record_times = False
-        self._sender = PeriodicTask(self._tick, 1.0 / rate_hz, clock=vehicle.clock, name="setpoints")
+        self._sender = PeriodicTask(self._tick, 1.0 / rate_hz, clock=vehicle.clock, name="setpoints",
+                                    realtime_priority=realtime_priority)
+
+    @property
+    def task(self) -> PeriodicTask:
+        return self._sender
 
     @property
     def setpoint(self) -> Setpoint | None:

@@ -9,6 +9,7 @@ then sleep on the clock).
 
 from __future__ import annotations
 
+import os
 import threading
 import time
 from collections.abc import Callable
@@ -130,23 +131,44 @@ class PeriodicTask:
     """
 
     def __init__(self, body: Callable[[], None], period_s: float, *, clock: Clock | None = None,
-                 name: str = "periodic-task") -> None:
+                 name: str = "periodic-task", realtime_priority: int = 0) -> None:
         if period_s <= 0:
             raise ValueError(f"period must be > 0 s, got {period_s}")
+        if not 0 <= realtime_priority <= 99:
+            raise ValueError(f"real-time priority must be 0 (off) to 99, got {realtime_priority}")
         self._body = body
         self._period = period_s
         self._clock = clock or RealClock()
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name=name, daemon=True)
+        self.realtime_priority = realtime_priority
+        self.realtime_result: str | None = None  # once started with a priority: "SCHED_FIFO n" or why not
+        self._realtime_known = threading.Event()
 
     def start(self) -> PeriodicTask:
         self._thread.start()
         return self
 
+    def wait_realtime_result(self, timeout_s: float = 1.0) -> str | None:
+        """What asking for the real-time priority gave (None when none was asked)."""
+        self._realtime_known.wait(timeout_s)
+        return self.realtime_result
+
+    def _make_realtime(self) -> None:
+        """SCHED_FIFO for this thread only (Linux: needs CAP_SYS_NICE or RLIMIT_RTPRIO)."""
+        if self.realtime_priority:
+            try:
+                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self.realtime_priority))
+                self.realtime_result = f"SCHED_FIFO {self.realtime_priority}"
+            except (AttributeError, OSError) as exc:  # not Linux, or not permitted: run as before
+                self.realtime_result = f"not real-time ({type(exc).__name__}: {exc})"
+        self._realtime_known.set()
+
     def _run(self) -> None:
         clock = self._clock
         clock.register()
         try:
+            self._make_realtime()
             next_t = clock.now()
             while not self._stop.is_set() and not getattr(clock, "stopped", False):
                 self._body()
