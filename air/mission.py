@@ -26,8 +26,10 @@ EMERGENCY_LANDING
     re-plan. Feed unknown: HOLD (resume EMERGENCY_LANDING, which re-plans).
 LANDING
     Offboard descent at ``descent_speed`` to below the ground, people watched until touchdown. Pad:
-    anyone in the zone aborts (RETREAT, climbing first). Emergency spot: anyone within ``r_danger`` of
-    it re-plans (EMERGENCY_LANDING, climbing first). Feed unknown: HOLD at ``prelanding_alt`` above
+    anyone in the zone aborts (RETREAT, climbing first). Emergency spot: anyone within the watch
+    radius of it (``r_danger`` plus half the margin), or a tracked person whose velocity (fitted over
+    the last second, :mod:`air.approach`) brings them within it before touchdown, re-plans
+    (EMERGENCY_LANDING, climbing first). Feed unknown: HOLD at ``prelanding_alt`` above
     the target (resume PRELANDING for the pad, EMERGENCY_LANDING for a spot).
 HOLD
     Hold the point; the feed known again: back to the resume state. Battery low with the feed
@@ -55,6 +57,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
+from air.approach import MotionEstimator, closest_approach
 from air.mission_base import MissionBase, Point2, Point3, Solver, battery_is_low, battery_text, r3, r3p
 from air.mission_types import CommandKind, FeedSnapshot, MissionConfig, Person, Setpoint, State, VehicleSnapshot
 
@@ -87,6 +90,7 @@ class Mission(MissionBase):
         self._lowbat_noted = False
         self._infeasible_reason: str | None = None
         self._hover_feed_known = True
+        self._motion = MotionEstimator()
 
     @property
     def hover_time(self) -> float | None:
@@ -94,6 +98,10 @@ class Mission(MissionBase):
         if self._hover_started is None or self._t is None or self.state not in (State.RETREAT, State.HOVER):
             return None
         return self._hover_accum + self._t - self._hover_started
+
+    def _observe_feed(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
+        if feed.known:
+            self._motion.update(vehicle.t, feed.persons)
 
     # ------------------------------------------------------------------------------- tables
     def _logic_for(self, state: State) -> Callable[[VehicleSnapshot, FeedSnapshot], None]:
@@ -353,6 +361,22 @@ class Mission(MissionBase):
             self._enter_emergency(vehicle, feed, f"person at {danger[0][0]:.2f} m from the spot, within "
                                   f"{self._watch_radius:g} m, during the descent: climbing and re-planning",
                                   "spot_unsafe", {"spot": r3p(target), "distance_m": r3(danger[0][0])}, climb=True)
+            return
+        assert vehicle.position is not None and self._centre is not None
+        to_touchdown_s = max(0.0, self._centre[2] - vehicle.position[2]) / cfg.descent_speed
+        for person in feed.persons:
+            velocity = self._motion.velocity(person.track_id)
+            if velocity is None:
+                continue
+            nearest = closest_approach((person.north, person.east), velocity, target, to_touchdown_s)
+            if nearest < self._watch_radius:
+                speed = (velocity[0] ** 2 + velocity[1] ** 2) ** 0.5
+                self._enter_emergency(vehicle, feed, f"person heading for the spot at {speed:.1f} m/s: within "
+                                      f"{nearest:.2f} m of it before touchdown in {to_touchdown_s:.1f} s: climbing "
+                                      "and re-planning", "spot_approached",
+                                      {"spot": r3p(target), "predicted_distance_m": r3(nearest),
+                                       "speed_mps": r3(speed), "to_touchdown_s": r3(to_touchdown_s)}, climb=True)
+                return
 
     # ------------------------------------------------------------------------------------ HOLD
     def _logic_hold(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:

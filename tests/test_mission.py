@@ -610,6 +610,38 @@ def test_person_reaching_the_spot_during_the_descent_climbs_and_replans() -> Non
     assert causes(d) == ["spot_chosen"] and d.setpoint == Setpoint((0.0, 1.0, -1.0))
 
 
+def _descend_towards(m: Mission, walker) -> tuple[Rig, list[Decision]]:
+    """Emergency spot (-1, 0) chosen at t=17.5, LANDING from t=18.0 at 0.5 m/s; one person whose
+    position at t is ``walker(t)``; steps every 0.125 s until the state leaves LANDING or t=19.5."""
+    rig = hovering(m)
+    rig.step(17.5, people(walker(17.5)))
+    rig.step(18.0, people(walker(18.0)), pos=(-1.0, 0.0, -1.0))
+    assert m.state is State.LANDING
+    decisions, t = [], 18.0
+    while m.state is State.LANDING and t < 19.5:
+        t += 0.125
+        decisions.append(rig.step(t, people(walker(t)), pos=(-1.0, 0.0, -1.0 + 0.5 * (t - 18.0))))
+    return rig, decisions
+
+
+def test_person_heading_for_the_spot_during_the_descent_replans_before_they_reach_it() -> None:
+    m = Mission(MissionConfig(danger_margin=0.0), solver=FakeSolver(ok(-1.0, 0.0), ok(0.0, 1.0)))
+    _, decisions = _descend_towards(m, lambda t: (3.0 - 2.0 * (t - 17.5), 0.0))  # 2 m/s straight at it
+    assert m.state is State.EMERGENCY_LANDING and len(decisions) == 3  # the first step with 5 samples
+    (event,) = [e for e in decisions[-1].events if e.cause == "spot_approached"]
+    assert event.reason == ("person heading for the spot at 2.0 m/s: within 0.00 m of it before touchdown in "
+                            "1.6 s: climbing and re-planning")
+    assert event.data["predicted_distance_m"] == 0.0 and event.data["to_touchdown_s"] == 1.625
+    assert decisions[-1].setpoint == Setpoint((-1.0, 0.0, -1.0))  # climb first
+
+
+def test_person_walking_past_the_spot_does_not_stop_the_descent() -> None:
+    m = Mission(MissionConfig(danger_margin=0.0), solver=FakeSolver(ok(-1.0, 0.0)))
+    _, decisions = _descend_towards(m, lambda t: (1.0, -1.0 + (t - 17.5)))  # 2 m abeam, 1 m/s eastwards
+    assert m.state is State.LANDING and len(decisions) == 12
+    assert not [e for d in decisions for e in d.events if e.cause in ("spot_approached", "spot_unsafe")]
+
+
 def test_climb_comes_before_the_new_spot() -> None:
     solver = FakeSolver(ok(-1.0, 0.0), ok(0.0, 1.0))
     m = Mission(MissionConfig(), solver=solver)
