@@ -67,3 +67,14 @@ def test_record_saves_timestamped_frames_from_a_video(tmp_path, capsys):
     summary = json.loads(capsys.readouterr().out)
     assert summary["frames"] == 4
     assert summary["first_t"] == 0.0 and abs(summary["last_t"] - 0.9) < 1e-6
+
+
+def test_air_refuses_a_real_time_priority_out_of_range(tmp_path, capsys):
+    from air.cli import main as air_main
+    from panodock.signing import write_new_key
+
+    write_new_key(tmp_path / "pad.key")
+    argv = ["--key", str(tmp_path / "pad.key"), "--params", str(tmp_path / "air.json"), "--log",
+            str(tmp_path / "events.jsonl"), "--rt-priority", "100"]
+    assert air_main(argv) == 2
+    assert capsys.readouterr().err.strip() == "panodock air: error: --rt-priority must be 0 (off) to 99, got 100"
