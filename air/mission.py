@@ -30,7 +30,8 @@ LANDING
     radius of it (``r_danger`` plus half the margin), or a tracked person whose velocity (fitted over
     the last second, :mod:`air.approach`) brings them within it before touchdown, re-plans
     (EMERGENCY_LANDING, climbing first). Feed unknown: HOLD at ``prelanding_alt`` above
-    the target (resume PRELANDING for the pad, EMERGENCY_LANDING for a spot).
+    the target (resume PRELANDING for the pad, EMERGENCY_LANDING for a spot). Within
+    ``COMMITTED_HEIGHT_M`` of the ground the descent is committed: nothing aborts it.
 HOLD
     Hold the point; the feed known again: back to the resume state. Battery low with the feed
     unknown: ``unknown_lowbat_action`` 0 keeps holding (PX4's battery failsafe acts); 1 lands on the
@@ -62,6 +63,8 @@ from air.mission_base import MissionBase, Point2, Point3, Solver, battery_is_low
 from air.mission_types import CommandKind, FeedSnapshot, MissionConfig, Person, Setpoint, State, VehicleSnapshot
 
 __all__ = ["Mission"]
+
+COMMITTED_HEIGHT_M = 0.1  # below this over the ground a descent goes on to touchdown whatever the feed says
 
 
 class Mission(MissionBase):
@@ -340,6 +343,9 @@ class Mission(MissionBase):
             return
         if self._logic_touchdown(vehicle):
             return
+        assert vehicle.position is not None and self._centre is not None
+        if self._centre[2] - vehicle.position[2] < COMMITTED_HEIGHT_M:
+            return  # on the ground in all but name: climbing back out, blind or not, is the worse act
         cfg = self._config
         assert self._landing_target is not None
         target: Point2 = self._landing_target
@@ -362,7 +368,6 @@ class Mission(MissionBase):
                                   f"{self._watch_radius:g} m, during the descent: climbing and re-planning",
                                   "spot_unsafe", {"spot": r3p(target), "distance_m": r3(danger[0][0])}, climb=True)
             return
-        assert vehicle.position is not None and self._centre is not None
         to_touchdown_s = max(0.0, self._centre[2] - vehicle.position[2]) / cfg.descent_speed
         for person in feed.persons:
             velocity = self._motion.velocity(person.track_id)

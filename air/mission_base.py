@@ -23,9 +23,12 @@ Decisions
 * Pilot takeover: once OFFBOARD has been seen, the main mode other than OFFBOARD while armed is
   PILOT, except PX4's AUTO.LAND after our own LAND_HERE and anything after our own touchdown.
   Out of OFFBOARD while disarmed during INIT: ABORTED (never re-enter OFFBOARD).
-* Disarmed while flying: LANDED in LANDING, ABORTED elsewhere.
-* PX4 link loss (not connected, or no position): no decision at all, the last setpoint is
-  repeated; one event when it goes and one when it comes back.
+* Disarmed: LANDED in LANDING, and also elsewhere when PX4 reports the vehicle on the ground after
+  a descent of this flight (PX4's auto-disarm after a touchdown the mission was climbing out of);
+  ABORTED otherwise.
+* PX4 link loss (not connected, or no position): no decision at all; the last setpoint's
+  position is held without its velocity feed-forward (a descent stops where it had got to rather
+  than going on blind); one event when it goes and one when it comes back.
 * The offboard descent ramps D from where the vehicle is down at ``descent_speed`` to
   ``below_ground_m`` under the pad's ground level (flat ground is assumed for emergency spots).
 """
@@ -206,14 +209,19 @@ class MissionBase:
         self._commands.settle(self._t)
         if not (vehicle.connected and vehicle.position is not None):
             if self._link_up:
-                self._note("PX4 link lost (no fresh heartbeat or no position): repeating the last setpoint, "
-                           "no decisions until it is back", "px4_link_lost",
+                self._note("PX4 link lost (no fresh heartbeat or no position): holding the last setpoint's "
+                           "position, no decisions until it is back", "px4_link_lost",
                            {"connected": vehicle.connected, "position": vehicle.position is not None})
             if self._link_up is not None:
                 self._link_up = False
-            return self._decide(self._last_setpoint)
+            held = self._last_setpoint
+            if held is not None and held.position is not None and held.velocity is not None:
+                held = Setpoint(held.position, yaw=held.yaw)  # no feed-forward: a descent stops, blind
+            return self._decide(held)
         if self._link_up is False:
             self._note("PX4 link back: deciding again", "px4_link_back", {})
+            if self._state is State.LANDING and self._descent_start is not None:
+                self._descent_start = (self._t, vehicle.position[2])  # the ramp goes on from here, not ahead
         self._link_up = True
         if not self._check_takeover(vehicle):
             self._logic_for(self._state)(vehicle, feed)
@@ -359,6 +367,9 @@ class MissionBase:
             data = {"landed_state": vehicle.landed_state}
             if self._state is State.LANDING:
                 self._go(State.LANDED, "disarmed on the ground: landed", "disarmed", data)
+            elif vehicle.landed_state == LANDED_ON_GROUND and (self._descent_start is not None or self._landing_by_px4):
+                self._go(State.LANDED, f"disarmed on the ground during {self._state.value} (PX4 disarms a vehicle "
+                         "that has landed): landed where it stands", "disarmed", data)
             else:
                 self._go(State.ABORTED, f"vehicle disarmed during {self._state.value} (landed_state "
                          f"{vehicle.landed_state}): stopping", "disarmed_in_flight", data)

@@ -695,6 +695,49 @@ def test_px4_link_loss_repeats_the_last_setpoint_and_decides_nothing() -> None:
     assert causes(d) == ["px4_link_back", "person_in_zone"] and m.state is State.RETREAT
 
 
+def test_px4_link_loss_during_a_descent_stops_it_where_it_had_got_to() -> None:
+    m = Mission(MissionConfig(), solver=FakeSolver(ok(-1.0, 0.0)))
+    rig = hovering(m)
+    rig.step(17.5, people((1.0, 0.0)))
+    rig.step(18.0, people((1.0, 0.0)), pos=(-1.0, 0.0, -1.0))
+    ramp = rig.step(19.0, people((1.0, 0.0)), pos=(-1.0, 0.0, -0.5)).setpoint
+    assert ramp == Setpoint((-1.0, 0.0, -0.5), velocity=(0.0, 0.0, 0.5))
+    d = rig.step(19.5, people((1.0, 0.0)), connected=False)
+    assert causes(d) == ["px4_link_lost"] and d.setpoint == Setpoint((-1.0, 0.0, -0.5))  # no feed-forward
+    assert rig.step(20.0, people((1.0, 0.0))).setpoint == Setpoint((-1.0, 0.0, -0.5))
+    assert m.state is State.LANDING
+    d = rig.step(20.5, people((1.0, 0.0)), connected=True, pos=(-1.0, 0.0, -0.375))
+    assert causes(d) == ["px4_link_back"]  # the ramp restarts where the vehicle is, not 1.5 s ahead
+    assert d.setpoint == Setpoint((-1.0, 0.0, -0.375), velocity=(0.0, 0.0, 0.5))
+
+
+def test_the_last_ten_centimetres_of_a_descent_are_committed() -> None:
+    m = Mission(MissionConfig(), solver=FakeSolver(ok(-1.0, 0.0)))
+    rig = hovering(m)
+    rig.step(17.5, people((1.0, 0.0)))
+    rig.step(18.0, people((1.0, 0.0)), pos=(-1.0, 0.0, -1.0))
+    unknown = FeedSnapshot(False, "stale (0.6 s old)")
+    d = rig.step(19.875, unknown, pos=(-1.0, 0.0, -0.0625))
+    assert m.state is State.LANDING and d.setpoint.velocity == (0.0, 0.0, 0.5)
+    rig.step(19.9375, people((-1.25, 0.0)), pos=(-1.0, 0.0, -0.03125))  # someone at the spot: too late
+    assert m.state is State.LANDING
+    d = rig.step(20.0, unknown, pos=(-1.0, 0.0, -0.125))  # back above 10 cm: the feed counts again
+    assert m.state is State.HOLD and causes(d) == ["feed_unknown"]
+
+
+def test_disarmed_on_the_ground_after_a_descent_is_a_landing_wherever_the_mission_was() -> None:
+    m = Mission(MissionConfig(), solver=FakeSolver(ok(-1.0, 0.0)))
+    rig = hovering(m)
+    rig.step(17.5, people((1.0, 0.0)))
+    rig.step(18.0, people((1.0, 0.0)), pos=(-1.0, 0.0, -1.0))
+    rig.step(19.0, FeedSnapshot(False, "no pad status"), pos=(-1.0, 0.0, -0.5))
+    assert m.state is State.HOLD
+    d = rig.step(21.0, FeedSnapshot(False, "no pad status"), pos=(-1.0, 0.0, 0.0), landed=1, armed=False)
+    assert m.state is State.LANDED and m.outcome == "landed"
+    assert d.events[0].reason == ("disarmed on the ground during HOLD (PX4 disarms a vehicle that has landed): "
+                                  "landed where it stands")
+
+
 def test_disarmed_in_flight_aborts() -> None:
     m = Mission(MissionConfig())
     rig = to_prelanding(m)
