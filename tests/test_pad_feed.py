@@ -10,6 +10,7 @@ from panodock.dialect import mavlink
 from panodock.link import MavLink
 from panodock.persons_codec import PadPerson, PersonsFrame
 from panodock.signing import SigningConfig, load_key
+from tests.fake_links import RecordingLink
 
 HEALTHY = PadStatus(0.0, mavlink.PANODOCK_PAD_HEALTH_HEALTHY, 0, 30.0, 40)
 PAD = (10.0, -2.0, 0.0)
@@ -92,27 +93,17 @@ def test_broadcaster_keeps_within_its_byte_budget():
     assert link.sent[-1].faults & mavlink.PANODOCK_PAD_FAULT_LINK_SATURATED
 
 
-class _RecordingLink:
-    signing = None
-
-    def __init__(self):
-        self.sent = []
-
-    def send(self, msg):
-        self.sent.append(msg)
-
-
 def _publish_at(pad, times):
     return [pad.publish((), now=t, capture_time=t, time_boot_ms=int(t * 1000)) for t in times]
 
 
 def test_rate_cap_lets_jitter_and_a_backlog_through_but_halves_a_doubled_rate():
-    pad = PadBroadcaster(_RecordingLink(), pad_id=1, budget_bytes_per_s=1e6, max_rate_hz=30.0)
+    pad = PadBroadcaster(RecordingLink(), pad_id=1, budget_bytes_per_s=1e6, max_rate_hz=30.0)
     jittered = [k / 30.0 + (0.012 if k % 2 else -0.012) for k in range(1, 61)]
     assert all(_publish_at(pad, jittered))  # ±12 ms around 30 Hz: nothing skipped
     backlog = [3.0] * 5  # a stalled sender releasing the hand-off (4) plus the frame in hand at once
     assert all(_publish_at(pad, backlog))
-    pad = PadBroadcaster(_RecordingLink(), pad_id=1, budget_bytes_per_s=1e6, max_rate_hz=30.0)
+    pad = PadBroadcaster(RecordingLink(), pad_id=1, budget_bytes_per_s=1e6, max_rate_hz=30.0)
     doubled = [k / 60.0 for k in range(1, 601)]  # 10 s at 60 Hz
     sent = sum(_publish_at(pad, doubled))
     assert sent == 300 + 7  # 30 Hz on average plus the initial burst of 0.25 s (7.5 frames)

@@ -10,6 +10,7 @@ from ground.broadcaster import PadBroadcaster, PadHealth
 from panodock.dialect import mavlink
 from panodock.persons_codec import PadPerson, PersonsFrame, encode_frame
 from panodock.timesync import NS, PadClock, timesync_answer
+from tests.fake_links import RecordingLink
 
 
 def test_offset_comes_from_the_shortest_round_trip():
@@ -41,33 +42,11 @@ def test_a_restarted_pad_starts_the_estimate_over_and_stray_answers_are_ignored(
 def test_the_pad_answers_requests_only():
     assert timesync_answer(0, 123, 2.5) == (2_500_000_000, 123)
     assert timesync_answer(7, 123, 2.5) is None and timesync_answer(0, 0, 2.5) is None
-
-    class Link:
-        signing = None
-        sent: list = []
-
-        def send(self, msg):
-            self.sent.append(msg)
-
-    pad = PadBroadcaster(Link(), pad_id=1, budget_bytes_per_s=1e5)
+    link = RecordingLink()
+    pad = PadBroadcaster(link, pad_id=1, budget_bytes_per_s=1e5)
     assert pad.answer_timesync(mavlink.MAVLink_timesync_message(0, 99), pad_time_s=1.25)
     assert not pad.answer_timesync(mavlink.MAVLink_timesync_message(5, 99), pad_time_s=1.25)
-    assert [(m.tc1, m.ts1) for m in Link.sent] == [(1_250_000_000, 99)]
-
-
-class _Radio:
-    """The air unit's pad link: what the feed sends is kept; nothing arrives on its own."""
-
-    signing = None
-
-    def __init__(self):
-        self.sent = []
-
-    def send(self, msg):
-        self.sent.append(msg)
-
-    def poll(self):
-        return []
+    assert [(m.tc1, m.ts1) for m in link.sent] == [(1_250_000_000, 99)]
 
 
 def _from_pad(msg):
@@ -76,7 +55,7 @@ def _from_pad(msg):
 
 
 def test_a_frame_held_on_the_radio_is_stale_once_the_pad_clock_is_known():
-    radio = _Radio()
+    radio = RecordingLink()  # the air unit's pad link
     feed = PadFeed(radio, feed_timeout_s=0.5, pad_id=1, pad_sysid=200)
     feed.pad_position = (0.0, 0.0, 0.0)
     pad = PadBroadcaster(radio, pad_id=1, budget_bytes_per_s=1e5)
