@@ -1,9 +1,10 @@
 """A simulated pad: the ground unit's broadcaster fed by a :class:`PadWorld` instead of a camera.
 
 It sends PANODOCK_PERSONS for every simulated frame (signed) and PANODOCK_PAD_STATUS at 1 Hz over
-real UDP, answers TIMESYNC on the time base of its messages, learns the air unit's mission state from its PANODOCK_LANDING_STATE messages (scenario
-triggers such as "when the vehicle starts hovering"), and plays the scenario's pad events:
-silence, ill health, and a spoofer that sends unsigned "nobody here" frames.
+real UDP, answers TIMESYNC on the time base of its messages, learns the air unit's mission state
+from its PANODOCK_LANDING_STATE messages (scenario triggers such as "when the vehicle starts
+hovering"), and plays the scenario's pad events: silence, ill health, and a spoofer that sends
+unsigned "nobody here" frames.
 """
 
 from __future__ import annotations
