@@ -30,8 +30,8 @@ LANDING
     radius of it (``r_danger`` plus half the margin), or a tracked person whose velocity (fitted over
     the last second, :mod:`air.approach`) brings them within it before touchdown, re-plans
     (EMERGENCY_LANDING, climbing first). Feed unknown: HOLD at ``prelanding_alt`` above
-    the target (resume PRELANDING for the pad, EMERGENCY_LANDING for a spot). Within
-    ``COMMITTED_HEIGHT_M`` of the ground the descent is committed: nothing aborts it.
+    the target (resume PRELANDING for the pad, EMERGENCY_LANDING for a spot). Once in ground
+    contact (see ``CONTACT_*``) the descent is committed: nothing aborts it.
 HOLD
     Hold the point; the feed known again: back to the resume state. Battery low with the feed
     unknown: ``unknown_lowbat_action`` 0 keeps holding (PX4's battery failsafe acts); 1 lands on the
@@ -64,7 +64,12 @@ from air.mission_types import CommandKind, FeedSnapshot, MissionConfig, Person, 
 
 __all__ = ["Mission"]
 
-COMMITTED_HEIGHT_M = 0.1  # below this over the ground a descent goes on to touchdown whatever the feed says
+# Ground contact before PX4's land detector says so: low, commanded down for a while, and not moving
+# down any more (the ground stops it). The speed carries it: PX4's height estimate wanders by tens
+# of centimetres, so height alone would commit in the air.
+CONTACT_HEIGHT_M = 0.5
+CONTACT_SPEED_MPS = 0.1
+CONTACT_AFTER_S = 1.0
 
 
 class Mission(MissionBase):
@@ -344,7 +349,7 @@ class Mission(MissionBase):
         if self._logic_touchdown(vehicle):
             return
         assert vehicle.position is not None and self._centre is not None
-        if self._centre[2] - vehicle.position[2] < COMMITTED_HEIGHT_M:
+        if self._ground_contact(vehicle):
             return  # on the ground in all but name: climbing back out, blind or not, is the worse act
         cfg = self._config
         assert self._landing_target is not None
@@ -382,6 +387,13 @@ class Mission(MissionBase):
                                       {"spot": r3p(target), "predicted_distance_m": r3(nearest),
                                        "speed_mps": r3(speed), "to_touchdown_s": r3(to_touchdown_s)}, climb=True)
                 return
+
+    def _ground_contact(self, vehicle: VehicleSnapshot) -> bool:
+        assert vehicle.position is not None and self._centre is not None and self._t is not None
+        if self._descent_start is None or self._t - self._descent_start[0] < CONTACT_AFTER_S:
+            return False
+        low = self._centre[2] - vehicle.position[2] < CONTACT_HEIGHT_M
+        return low and vehicle.velocity is not None and vehicle.velocity[2] < CONTACT_SPEED_MPS
 
     # ------------------------------------------------------------------------------------ HOLD
     def _logic_hold(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:

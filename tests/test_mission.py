@@ -42,13 +42,14 @@ class Rig:
         self.pos: tuple[float, float, float] | None = (0.0, 0.0, 0.0)
         self.armed, self.mode, self.sub, self.landed = False, 4, 3, 1
         self.connected, self.battery, self.low = True, 0.9, False
+        self.vel: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def step(self, t: float, feed: FeedSnapshot = CLEAR, **fields: Any) -> Decision:
         for name, value in fields.items():
             assert hasattr(self, name), name
             setattr(self, name, value)
         snapshot = VehicleSnapshot(t, self.connected, self.armed, self.mode, self.sub, self.landed, self.pos,
-                                   (0.0, 0.0, 0.0), self.battery, self.low)
+                                   self.vel, self.battery, self.low)
         return self.m.step(snapshot, feed)
 
 
@@ -711,17 +712,27 @@ def test_px4_link_loss_during_a_descent_stops_it_where_it_had_got_to() -> None:
     assert d.setpoint == Setpoint((-1.0, 0.0, -0.375), velocity=(0.0, 0.0, 0.5))
 
 
-def test_the_last_ten_centimetres_of_a_descent_are_committed() -> None:
+def test_a_descent_in_ground_contact_is_committed() -> None:
     m = Mission(MissionConfig(), solver=FakeSolver(ok(-1.0, 0.0)))
     rig = hovering(m)
     rig.step(17.5, people((1.0, 0.0)))
     rig.step(18.0, people((1.0, 0.0)), pos=(-1.0, 0.0, -1.0))
     unknown = FeedSnapshot(False, "stale (0.6 s old)")
-    d = rig.step(19.875, unknown, pos=(-1.0, 0.0, -0.0625))
+    d = rig.step(19.875, unknown, pos=(-1.0, 0.0, -0.0625), vel=(0.0, 0.0, 0.03125))  # stopped by the ground
     assert m.state is State.LANDING and d.setpoint.velocity == (0.0, 0.0, 0.5)
-    rig.step(19.9375, people((-1.25, 0.0)), pos=(-1.0, 0.0, -0.03125))  # someone at the spot: too late
+    rig.step(19.9375, people((-1.25, 0.0)))  # someone at the spot: too late to climb out
     assert m.state is State.LANDING
-    d = rig.step(20.0, unknown, pos=(-1.0, 0.0, -0.125))  # back above 10 cm: the feed counts again
+    d = rig.step(20.0, unknown, vel=(0.0, 0.0, 0.5))  # still moving down: in the air (the estimate is low)
+    assert m.state is State.HOLD and causes(d) == ["feed_unknown"]
+
+
+def test_no_ground_contact_in_the_first_second_of_a_descent() -> None:
+    m = Mission(MissionConfig(), solver=FakeSolver(ok(-1.0, 0.0)))
+    rig = hovering(m)
+    rig.step(17.5, people((1.0, 0.0)))
+    rig.step(18.0, people((1.0, 0.0)), pos=(-1.0, 0.0, -1.0))
+    assert m.state is State.LANDING
+    d = rig.step(18.5, FeedSnapshot(False, "no pad status"), pos=(-1.0, 0.0, -0.375))  # estimate low, at rest
     assert m.state is State.HOLD and causes(d) == ["feed_unknown"]
 
 
