@@ -24,6 +24,7 @@ from ground.datasets.gt_join import TruthTracks
 from ground.datasets.tables import TrajectoryPoint
 from ground.distance.features import as_boxes
 from ground.tracking import assign
+from panodock.figures import pyplot, save_figure
 from panodock.fisheye import FisheyeCamera
 from panodock.frames import localize
 
@@ -169,10 +170,7 @@ def plot_trajectories(reports: Mapping[str, LocalizationReport], path: str, *, t
                       range_m: float | None = None) -> None:
     """Predicted against true trajectories, one panel per person of each report, in the pad frame
     (the paper's Fig. "vislocal"; missed frames are left out)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     panels = [(label, s) for label, rep in reports.items() for s in rep.tracks if s.frames]
     if not panels:
@@ -195,5 +193,4 @@ def plot_trajectories(reports: Mapping[str, LocalizationReport], path: str, *, t
     if title:
         fig.suptitle(title, fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path)

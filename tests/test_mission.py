@@ -116,6 +116,14 @@ def hovering(mission: Mission, person: tuple[float, float] = (1.0, 0.0)) -> Rig:
     return rig
 
 
+def descending_to_the_spot(mission: Mission) -> Rig:
+    """Hovering, then the emergency spot (-1, 0) chosen at t=17.5 and LANDING there from t=18.0."""
+    rig = hovering(mission)
+    rig.step(17.5, people((1.0, 0.0)))
+    rig.step(18.0, people((1.0, 0.0)), pos=(-1.0, 0.0, -1.0))
+    return rig
+
+
 # ------------------------------------------------------------------------------------------ INIT
 def test_init_waits_for_link_and_position() -> None:
     m = Mission(MissionConfig())
@@ -597,9 +605,7 @@ def test_person_during_the_pad_descent_aborts_climbs_then_retreats() -> None:
 def test_person_reaching_the_spot_during_the_descent_climbs_and_replans() -> None:
     solver = FakeSolver(ok(-1.0, 0.0), nope(), ok(0.0, 1.0))
     m = Mission(MissionConfig(danger_margin=0.0), solver=solver)
-    rig = hovering(m)
-    rig.step(17.5, people((1.0, 0.0)))
-    rig.step(18.0, people((1.0, 0.0)), pos=(-1.0, 0.0, -1.0))
+    rig = descending_to_the_spot(m)
     assert m.state is State.LANDING
     d = rig.step(19.0, people((-1.25, 0.25)), pos=(-1.0, 0.0, -0.5))
     assert m.state is State.EMERGENCY_LANDING and m.outcome == "holding"
@@ -646,9 +652,7 @@ def test_person_walking_past_the_spot_does_not_stop_the_descent() -> None:
 def test_climb_comes_before_the_new_spot() -> None:
     solver = FakeSolver(ok(-1.0, 0.0), ok(0.0, 1.0))
     m = Mission(MissionConfig(), solver=solver)
-    rig = hovering(m)
-    rig.step(17.5, people((1.0, 0.0)))
-    rig.step(18.0, people((1.0, 0.0)), pos=(-1.0, 0.0, -1.0))
+    rig = descending_to_the_spot(m)
     d = rig.step(19.0, people((-1.25, 0.0)), pos=(-1.0, 0.0, -0.5))
     assert m.target_spot == (0.0, 1.0) and d.setpoint == Setpoint((-1.0, 0.0, -1.0))
     assert rig.step(19.5, people((-1.25, 0.0)), pos=(-1.0, 0.0, -1.0)).setpoint == Setpoint((0.0, 1.0, -1.0))
@@ -698,9 +702,7 @@ def test_px4_link_loss_repeats_the_last_setpoint_and_decides_nothing() -> None:
 
 def test_px4_link_loss_during_a_descent_stops_it_where_it_had_got_to() -> None:
     m = Mission(MissionConfig(), solver=FakeSolver(ok(-1.0, 0.0)))
-    rig = hovering(m)
-    rig.step(17.5, people((1.0, 0.0)))
-    rig.step(18.0, people((1.0, 0.0)), pos=(-1.0, 0.0, -1.0))
+    rig = descending_to_the_spot(m)
     ramp = rig.step(19.0, people((1.0, 0.0)), pos=(-1.0, 0.0, -0.5)).setpoint
     assert ramp == Setpoint((-1.0, 0.0, -0.5), velocity=(0.0, 0.0, 0.5))
     d = rig.step(19.5, people((1.0, 0.0)), connected=False)
@@ -714,9 +716,7 @@ def test_px4_link_loss_during_a_descent_stops_it_where_it_had_got_to() -> None:
 
 def test_a_descent_in_ground_contact_is_committed() -> None:
     m = Mission(MissionConfig(), solver=FakeSolver(ok(-1.0, 0.0)))
-    rig = hovering(m)
-    rig.step(17.5, people((1.0, 0.0)))
-    rig.step(18.0, people((1.0, 0.0)), pos=(-1.0, 0.0, -1.0))
+    rig = descending_to_the_spot(m)
     unknown = FeedSnapshot(False, "stale (0.6 s old)")
     d = rig.step(19.875, unknown, pos=(-1.0, 0.0, -0.0625), vel=(0.0, 0.0, 0.03125))  # stopped by the ground
     assert m.state is State.LANDING and d.setpoint.velocity == (0.0, 0.0, 0.5)
@@ -728,9 +728,7 @@ def test_a_descent_in_ground_contact_is_committed() -> None:
 
 def test_no_ground_contact_in_the_first_second_of_a_descent() -> None:
     m = Mission(MissionConfig(), solver=FakeSolver(ok(-1.0, 0.0)))
-    rig = hovering(m)
-    rig.step(17.5, people((1.0, 0.0)))
-    rig.step(18.0, people((1.0, 0.0)), pos=(-1.0, 0.0, -1.0))
+    rig = descending_to_the_spot(m)
     assert m.state is State.LANDING
     d = rig.step(18.5, FeedSnapshot(False, "no pad status"), pos=(-1.0, 0.0, -0.375))  # estimate low, at rest
     assert m.state is State.HOLD and causes(d) == ["feed_unknown"]
@@ -738,9 +736,7 @@ def test_no_ground_contact_in_the_first_second_of_a_descent() -> None:
 
 def test_disarmed_on_the_ground_after_a_descent_is_a_landing_wherever_the_mission_was() -> None:
     m = Mission(MissionConfig(), solver=FakeSolver(ok(-1.0, 0.0)))
-    rig = hovering(m)
-    rig.step(17.5, people((1.0, 0.0)))
-    rig.step(18.0, people((1.0, 0.0)), pos=(-1.0, 0.0, -1.0))
+    rig = descending_to_the_spot(m)
     rig.step(19.0, FeedSnapshot(False, "no pad status"), pos=(-1.0, 0.0, -0.5))
     assert m.state is State.HOLD
     d = rig.step(21.0, FeedSnapshot(False, "no pad status"), pos=(-1.0, 0.0, 0.0), landed=1, armed=False)

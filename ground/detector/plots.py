@@ -7,19 +7,14 @@ from pathlib import Path
 
 import numpy as np
 
+from panodock.figures import pyplot, save_figure
 
-def _pyplot():  # type: ignore[no-untyped-def]
-    import matplotlib
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def plot_losses(history: Sequence[Mapping[str, float]], path: str | Path) -> Path:
     """Total, box, objectness and class loss per epoch."""
-    plt = _pyplot()
+    plt = pyplot()
     epochs = [h["epoch"] for h in history]
     fig, axes = plt.subplots(1, 4, figsize=(14, 3.2))
     for ax, key in zip(axes, ("loss", "box", "obj", "cls")):
@@ -28,17 +23,13 @@ def plot_losses(history: Sequence[Mapping[str, float]], path: str | Path) -> Pat
         ax.set_xlabel("epoch")
         ax.grid(alpha=0.3)
     fig.tight_layout()
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return save_figure(fig, path)
 
 
 def plot_pr_curves(curves: Mapping[str, tuple[np.ndarray, np.ndarray]], path: str | Path,
                    *, title: str = "precision-recall at IoU 0.5") -> Path:
     """One precision-recall curve per label (``{label: (recall, precision)}``)."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(5, 4.2))
     for label, (recall, precision) in curves.items():
         ax.plot(recall, precision, label=label)
@@ -50,8 +41,4 @@ def plot_pr_curves(curves: Mapping[str, tuple[np.ndarray, np.ndarray]], path: st
     ax.grid(alpha=0.3)
     ax.legend(loc="lower left")
     fig.tight_layout()
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return save_figure(fig, path)

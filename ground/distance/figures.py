@@ -9,15 +9,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ground.distance.training import SAFE_RANGE_M, regression_metrics
+from panodock.figures import pyplot, save_figure
 
 
 def plot_predictions(truth: NDArray[np.float64], predictions: Mapping[str, NDArray[np.float64]],
                      path: str | Path, *, title: str = "") -> Path:
     """One panel per estimator: predicted vs true ground distance, the identity line and r_s."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     names = list(predictions)
     if not names:
@@ -40,8 +38,4 @@ def plot_predictions(truth: NDArray[np.float64], predictions: Mapping[str, NDArr
     if title:
         fig.suptitle(title, fontsize=10)
     fig.tight_layout()
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return save_figure(fig, path)

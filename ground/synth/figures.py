@@ -13,6 +13,7 @@ import cv2
 import numpy as np
 
 from ground.synth.labels import RenderedFrame
+from panodock.figures import pyplot, save_figure
 from ground.synth.renderer import RecordingRenderer
 from ground.synth.scene import plan_recording
 
@@ -75,10 +76,7 @@ def distance_area_samples(*, seed: int = 0, recordings: int = 10, frames: int = 
 
 def distance_vs_area(path: str | Path, *, seed: int = 0) -> Path:
     """Scatter of ground distance against normalised box area, coloured by pose (PNG)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     data = distance_area_samples(seed=seed)
     fig, ax = plt.subplots(figsize=(7, 4.5), dpi=110)
@@ -94,11 +92,7 @@ def distance_vs_area(path: str | Path, *, seed: int = 0) -> Path:
     ax.legend(fontsize=7, markerscale=2, loc="upper right")
     ax.grid(True, which="both", alpha=0.25)
     fig.tight_layout()
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out)
-    plt.close(fig)
-    return out
+    return save_figure(fig, path, dpi=None)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -5,14 +5,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from panodock.figures import pyplot, save_figure
 from panodock.sim.result import SimResult
 
 
 def plot_run(result: SimResult, path: str | Path) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
     from matplotlib.patches import Circle
 
     track, pad = result.track, result.pad
@@ -73,8 +71,4 @@ def plot_run(result: SimResult, path: str | Path) -> Path:
     ax_h.set_title("violations: " + ("none" if not result.violations else "; ".join(result.violations))[:90],
                    fontsize=9)
     fig.tight_layout()
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return save_figure(fig, path)
