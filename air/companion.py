@@ -25,13 +25,14 @@ from panodock.eventlog import JsonLinesLog
 from panodock.link import MavLink
 from panodock.params import ParamStore
 from panodock.params.protocol import ParamProtocol
+from panodock.px4 import (AIRBORNE_LANDED_STATES, LANDED_STATE_ON_GROUND, MAIN_AUTO, MAIN_OFFBOARD,
+                          SUB_AUTO_LOITER)
 
 TICK_HZ = 20.0
 LANDING_STATE_PERIOD_S = 0.5
-PX4_MAIN_AUTO, PX4_SUB_LOITER, PX4_MAIN_OFFBOARD = 4, 3, 6
 
 MAV_COMMANDS = {
-    CommandKind.SET_OFFBOARD: (mavlink.MAV_CMD_DO_SET_MODE, (1.0, float(PX4_MAIN_OFFBOARD), 0.0)),
+    CommandKind.SET_OFFBOARD: (mavlink.MAV_CMD_DO_SET_MODE, (1.0, float(MAIN_OFFBOARD), 0.0)),
     CommandKind.ARM: (mavlink.MAV_CMD_COMPONENT_ARM_DISARM, (1.0,)),
     CommandKind.DISARM: (mavlink.MAV_CMD_COMPONENT_ARM_DISARM, (0.0,)),
     CommandKind.LAND_HERE: (mavlink.MAV_CMD_NAV_LAND, ()),
@@ -115,7 +116,7 @@ class Companion:
         if self.vehicle.home is not None:  # PX4's home is the take-off point
             return self.vehicle.home
         snap = self.vehicle.snapshot()
-        if snap.position is not None and snap.landed_state in (0, 1) and not snap.armed:
+        if snap.position is not None and snap.landed_state not in AIRBORNE_LANDED_STATES and not snap.armed:
             return snap.position
         return None
 
@@ -214,9 +215,9 @@ class Companion:
         """Leave the vehicle in a safe state: Hold if we are flying it in OFFBOARD; then stop."""
         snap = self.vehicle.snapshot()
         ours = self.mission is not None and self.mission.outcome not in ("landed", "pilot", "aborted")
-        if ours and snap.armed and snap.main_mode == PX4_MAIN_OFFBOARD and snap.landed_state != 1:
+        if ours and snap.armed and snap.main_mode == MAIN_OFFBOARD and snap.landed_state != LANDED_STATE_ON_GROUND:
             self.vehicle.submit_command(mavlink.MAV_CMD_DO_SET_MODE,
-                                        (1.0, float(PX4_MAIN_AUTO), float(PX4_SUB_LOITER)))
+                                        (1.0, float(MAIN_AUTO), float(SUB_AUTO_LOITER)))
             self.log.write({"t": self.clock.now(), "event": "shutdown", "action": "AUTO.LOITER requested"})
         self.streamer.stop()
         self.feed.stop()

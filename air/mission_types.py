@@ -22,15 +22,14 @@ from typing import Any
 
 from panodock.checks import finite as _finite
 
-MAIN_MODE_AUTO = 4
-MAIN_MODE_OFFBOARD = 6
-SUB_MODE_AUTO_LAND = 6
-
-LANDED_UNDEFINED = 0
-LANDED_ON_GROUND = 1
-LANDED_IN_AIR = 2
-LANDED_TAKEOFF = 3
-LANDED_LANDING = 4
+from panodock.px4 import LANDED_STATE_IN_AIR as LANDED_IN_AIR  # noqa: E402,F401
+from panodock.px4 import LANDED_STATE_LANDING as LANDED_LANDING  # noqa: E402,F401
+from panodock.px4 import LANDED_STATE_ON_GROUND as LANDED_ON_GROUND  # noqa: E402,F401
+from panodock.px4 import LANDED_STATE_TAKEOFF as LANDED_TAKEOFF  # noqa: E402,F401
+from panodock.px4 import LANDED_STATE_UNDEFINED as LANDED_UNDEFINED  # noqa: E402,F401
+from panodock.px4 import MAIN_AUTO as MAIN_MODE_AUTO  # noqa: E402,F401
+from panodock.px4 import MAIN_OFFBOARD as MAIN_MODE_OFFBOARD  # noqa: E402,F401
+from panodock.px4 import SUB_AUTO_LAND as SUB_MODE_AUTO_LAND  # noqa: E402,F401
 
 
 def _vector(value: Any, size: int, what: str) -> tuple[float, ...]:

@@ -17,6 +17,7 @@ from panodock.dialect import mavlink
 from panodock.link import MavLink, heartbeat_sender
 from panodock.params.protocol import ParamProtocol
 from panodock.params.wire import decode_param_id, decode_value
+from panodock.px4 import battery_low, split_custom_mode
 
 PX4_STREAMS_HZ = {
     mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED: 30.0,
@@ -28,7 +29,6 @@ PX4_STREAMS_HZ = {
 # SET_POSITION_TARGET_LOCAL_NED type_mask bits that say "ignore"
 _IGNORE_POS, _IGNORE_VEL, _IGNORE_ACC = 0x7, 0x38, 0x1C0
 _IGNORE_YAW, _IGNORE_YAW_RATE = 0x400, 0x800
-_CHARGE_LOW = 2
 
 
 class VehicleError(RuntimeError):
@@ -236,8 +236,7 @@ class Px4Vehicle:
             return
         self.last_heartbeat = now
         self.armed = bool(msg.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
-        self.main_mode = (msg.custom_mode >> 16) & 0xFF
-        self.sub_mode = (msg.custom_mode >> 24) & 0xFF
+        self.main_mode, self.sub_mode = split_custom_mode(msg.custom_mode)
 
     def _on_local_position_ned(self, msg, now: float) -> None:
         self.position = (msg.x, msg.y, msg.z)
@@ -253,7 +252,7 @@ class Px4Vehicle:
     def _on_battery_status(self, msg, now: float) -> None:
         if msg.battery_remaining >= 0:
             self.battery_remaining = min(msg.battery_remaining, 100) / 100.0
-        self.battery_low = msg.charge_state >= _CHARGE_LOW
+        self.battery_low = battery_low(msg.charge_state)
 
     def _on_home_position(self, msg, now: float) -> None:
         self.home = (msg.x, msg.y, msg.z)

@@ -19,7 +19,7 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
-from panodock.cli import CliError
+from panodock.errors import CliError
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

@@ -1,5 +1,5 @@
 import sys
 
-from panodock.cli import main
+from panodock.harness.cli import main
 
 sys.exit(main())

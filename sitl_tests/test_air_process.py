@@ -13,11 +13,11 @@ from pathlib import Path
 import pytest
 
 from panodock.clock import RealClock
-from panodock.sim.closed_loop import free_udp_port
-from panodock.sim.pad_sim import PadSimulator
-from panodock.sim.pad_world import PadWorld
-from panodock.sim.px4_vehicle import SimulatedPx4
-from panodock.sim.scenario import scenario_from_dict
+from panodock.harness.sim.closed_loop import free_udp_port
+from panodock.harness.sim.pad_sim import PadSimulator
+from panodock.harness.sim.pad_world import PadWorld
+from panodock.harness.px4.vehicle import SimulatedPx4
+from panodock.harness.sim.scenario import scenario_from_dict
 from panodock.signing import write_new_key
 
 pytestmark = pytest.mark.slow

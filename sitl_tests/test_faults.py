@@ -10,14 +10,14 @@ import time
 
 import pytest
 
-from panodock.cli import main as cli_main
-from panodock.cli.log_cmd import summarize
+from panodock.harness.cli import main as cli_main
+from panodock.harness.cli.log_cmd import summarize
 from panodock.eventlog import read_json_lines
-from panodock.sim.closed_loop import RunOptions, run_scenario
-from panodock.sim.fault_matrix import (FaultCase, classify, degradation_lines, hold_stats, matrix_markdown,
+from panodock.harness.sim.closed_loop import RunOptions, run_scenario
+from panodock.harness.sim.fault_matrix import (FaultCase, classify, degradation_lines, hold_stats, matrix_markdown,
                                        run_fault_matrix)
-from panodock.sim.fault_proxy import FaultModel, FaultPlan, FaultProxy, FaultSpecError, LinkFaults, parse_faults
-from panodock.sim.scenario import load_scenario
+from panodock.harness.sim.fault_proxy import FaultModel, FaultPlan, FaultProxy, FaultSpecError, LinkFaults, parse_faults
+from panodock.harness.sim.scenario import load_scenario
 
 FEED_TIMEOUT_S = 0.5
 

@@ -15,11 +15,11 @@ from pathlib import Path
 import pytest
 
 from air.parameters import AIR_PARAMS
-from panodock.cli.log_cmd import summarize
+from panodock.harness.cli.log_cmd import summarize
 from panodock.eventlog import read_json_lines
 from panodock.params import ParamStore
-from panodock.sim.closed_loop import Restart, RunOptions, run_scenario
-from panodock.sim.scenario import load_scenario
+from panodock.harness.sim.closed_loop import Restart, RunOptions, run_scenario
+from panodock.harness.sim.scenario import load_scenario
 
 FEED_TIMEOUT_S = 0.5
 REACTION_S = 0.15  # two 20 Hz ticks and the pad's 50 ms latency

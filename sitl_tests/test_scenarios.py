@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from panodock.sim.closed_loop import SIM_HOOKS, RunOptions, run_scenario
-from panodock.sim.result import expectation_problems
-from panodock.sim.scenario import builtin_names, load_scenario
+from panodock.harness.sim.closed_loop import SIM_HOOKS, RunOptions, run_scenario
+from panodock.harness.sim.result import expectation_problems
+from panodock.harness.sim.scenario import builtin_names, load_scenario
 
 
 @pytest.mark.parametrize("name", builtin_names())

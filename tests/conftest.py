@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pytest
 
-from panodock.sim.closed_loop import free_udp_port
+from panodock.harness.sim.closed_loop import free_udp_port
 
 
 @pytest.fixture

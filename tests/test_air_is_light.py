@@ -21,8 +21,8 @@ def test_air_unit_runs_without_ground_packages(optimize):
             sys.modules[name] = None  # any import of these now raises ImportError
         import air.cli, air.companion, air.mission, air.landing_optimizer, air.vehicle, air.pad_feed
         from air.mission import Mission
-        from panodock.sim.lockstep_loop import run_lockstep
-        from panodock.sim.scenario import load_scenario
+        from panodock.harness.sim.lockstep_loop import run_lockstep
+        from panodock.harness.sim.scenario import load_scenario
         result = run_lockstep(load_scenario("person_stays"), seed=0, mission_factory=Mission)
         if result.outcome != "landed" or result.violations:
             raise SystemExit(f"bad flight: {{result}}")

@@ -6,7 +6,7 @@ import argparse
 
 import pytest
 
-from panodock.cli import build_parser, main
+from panodock.harness.cli import build_parser, main
 
 
 def _commands(parser: argparse.ArgumentParser, prefix=()):

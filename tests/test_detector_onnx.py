@@ -93,7 +93,7 @@ def test_onnx_inference_and_evaluation_without_torch(exported, tmp_path):
 
 
 def test_export_cli_and_dynamic_shapes(tmp_path):
-    from panodock.cli import main
+    from panodock.harness.cli import main
 
     from ground.detector.convert import save_weights
 

@@ -12,7 +12,7 @@ from ground.distance.model import DistanceModel
 from ground.distance.training import regression_metrics
 from ground.distance.training_data import default_holdout, load_dataset
 from ground.synth.generate import SynthConfig, generate
-from panodock.cli import main as panodock_main
+from panodock.harness.cli import main as panodock_main
 
 
 @pytest.fixture(scope="module")

@@ -22,9 +22,9 @@ from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from air.waypoints import WaypointError, load_waypoints
-from panodock.cli.log_cmd import format_summary, summarize
+from panodock.harness.cli.log_cmd import format_summary, summarize
 from panodock.eventlog import read_json_lines
-from panodock.sim.scenario import BUILTIN_DIR, ScenarioError, load_scenario, scenario_from_dict
+from panodock.harness.sim.scenario import BUILTIN_DIR, ScenarioError, load_scenario, scenario_from_dict
 
 LONG_RUN = "PANODOCK_FUZZ_EXAMPLES" in os.environ
 EXAMPLES = int(os.environ.get("PANODOCK_FUZZ_EXAMPLES", "100"))

@@ -7,7 +7,7 @@ import json
 import pytest
 
 from ground.synth.generate import SynthConfig, generate
-from panodock.cli import main as panodock_main
+from panodock.harness.cli import main as panodock_main
 
 
 @pytest.fixture(scope="module")

@@ -6,10 +6,10 @@ from __future__ import annotations
 import pytest
 
 from air.mission import Mission
-from panodock.sim.lockstep_loop import run_lockstep
-from panodock.sim.monte_carlo import run_monte_carlo
-from panodock.sim.result import expectation_problems
-from panodock.sim.scenario import builtin_names, load_scenario
+from panodock.harness.sim.lockstep_loop import run_lockstep
+from panodock.harness.sim.monte_carlo import run_monte_carlo
+from panodock.harness.sim.result import expectation_problems
+from panodock.harness.sim.scenario import builtin_names, load_scenario
 
 
 @pytest.mark.parametrize("name", builtin_names())

@@ -158,6 +158,6 @@ def test_a_real_gcs_lists_and_sets_parameters_and_the_file_survives_a_restart(tm
 
 
 def test_generated_parameter_reference_is_up_to_date():
-    from panodock.params.reference import REFERENCE_PATH, reference_markdown
+    from panodock.harness.params_reference import REFERENCE_PATH, reference_markdown
 
     assert REFERENCE_PATH.read_text() == reference_markdown(), "run: panodock params doc --write"

@@ -7,9 +7,9 @@ import math
 
 import pytest
 
-from ground.pipeline.sim_camera import CameraPerception
-from panodock.sim.pad_world import PadWorld
-from panodock.sim.scenario import load_scenario
+from panodock.harness.sim.camera import CameraPerception
+from panodock.harness.sim.pad_world import PadWorld
+from panodock.harness.sim.scenario import load_scenario
 
 
 def test_perceive_reports_the_worlds_people_where_they_are():
@@ -59,7 +59,7 @@ def _iou(box, ref) -> float:
 
 
 def test_closed_loop_with_camera_perception_lands_away_from_the_person(monkeypatch):
-    import panodock.sim.lockstep_loop as lockstep
+    import panodock.harness.sim.lockstep_loop as lockstep
     from air.mission import Mission
 
     class CameraWorld(PadWorld):

@@ -6,11 +6,11 @@ import math
 
 import pytest
 
-from panodock.sim import px4_modes as m
-from panodock.sim.px4_battery import charge_state
-from panodock.sim.px4_dynamics import GRAVITY, PointMassBody
-from panodock.sim.px4_model import Px4Model
-from panodock.sim.px4_params import PX4_PARAM_DEFS, Px4ParamSet
+from panodock.harness.px4 import modes as m
+from panodock.harness.px4.battery import charge_state
+from panodock.harness.px4.dynamics import GRAVITY, PointMassBody
+from panodock.harness.px4.model import Px4Model
+from panodock.harness.px4.params import PX4_PARAM_DEFS, Px4ParamSet
 
 POS_ONLY = 3576  # position, yaw ignored
 POS_YAW = 2552  # position + yaw

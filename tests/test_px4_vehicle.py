@@ -19,10 +19,10 @@ from pymavlink import mavutil  # noqa: E402
 
 from panodock.clock import LockstepClock  # noqa: E402
 from panodock.params.wire import MAV_PARAM_TYPE_INT32, MAV_PARAM_TYPE_REAL32  # noqa: E402
-from panodock.sim import px4_modes as m  # noqa: E402
-from panodock.sim.px4_model import Px4Model  # noqa: E402
-from panodock.sim.px4_params import PX4_PARAM_DEFS  # noqa: E402
-from panodock.sim.px4_vehicle import SimulatedPx4  # noqa: E402
+from panodock.harness.px4 import modes as m  # noqa: E402
+from panodock.harness.px4.model import Px4Model  # noqa: E402
+from panodock.harness.px4.params import PX4_PARAM_DEFS  # noqa: E402
+from panodock.harness.px4.vehicle import SimulatedPx4  # noqa: E402
 
 POS_ONLY = 3576
 TICK = 0.01
@@ -393,7 +393,7 @@ def test_real_time_clock_link() -> None:
 def test_cli_prints_where_it_listens(capsys: pytest.CaptureFixture[str]) -> None:
     import argparse
 
-    from panodock.cli import sim_vehicle
+    from panodock.harness.cli import sim_vehicle
 
     parser = argparse.ArgumentParser()
     sim_vehicle.add_arguments(parser)

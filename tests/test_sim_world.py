@@ -6,9 +6,9 @@ import json
 
 import pytest
 
-from panodock.sim.pad_world import PadWorld
-from panodock.sim.safety import SafetyMonitor, SafetyRules
-from panodock.sim.scenario import ScenarioError, builtin_names, load_scenario, scenario_from_dict
+from panodock.harness.sim.pad_world import PadWorld
+from panodock.harness.sim.safety import SafetyMonitor, SafetyRules
+from panodock.harness.sim.scenario import ScenarioError, builtin_names, load_scenario, scenario_from_dict
 
 
 def test_builtin_scenarios_load():

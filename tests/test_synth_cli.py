@@ -11,7 +11,7 @@ import pytest
 from ground.datasets.coco import read_coco
 from ground.datasets.tables import read_distance_table, read_trajectories
 from ground.datasets.yolo import read_yolo
-from panodock.cli import main
+from panodock.harness.cli import main
 
 ARGS = ["--frames", "12", "--size", "160", "--recordings", "3", "--test-recordings", "1", "--quiet"]
 
@@ -88,7 +88,7 @@ def test_bench_and_figures_run(tmp_path: Path) -> None:
 
     import cv2
 
-    from ground.synth.bench import run as bench
+    from panodock.harness.bench.render import run as bench
     from ground.synth.figures import contact_sheet
 
     result = bench(argparse.Namespace(quick=True, seed=1))

@@ -32,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
     import json
     from pathlib import Path
 
-    from panodock.cli import CliError
+    from panodock.errors import CliError
     from ground.detector.backends import Detector, OnnxBackend, TorchBackend
     from ground.detector.convert import WeightsError, load_weights
     from ground.detector.dataset import load_split

@@ -24,7 +24,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from panodock.cli import CliError
+    from panodock.errors import CliError
     from ground.detector.convert import WeightsError, load_weights
     from ground.detector.export import check_parity, export_onnx, store_weights_as_fp16
 

@@ -50,7 +50,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
-    from panodock.cli import CliError
+    from panodock.errors import CliError
     from ground.detector.augment import AugmentConfig
     from ground.detector.convert import WeightsError
     from ground.detector.train import TrainConfig, train

@@ -14,7 +14,7 @@ import json
 from dataclasses import asdict
 from pathlib import Path
 
-from panodock.cli import CliError
+from panodock.errors import CliError
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

@@ -17,7 +17,7 @@ import json
 from dataclasses import asdict
 from pathlib import Path
 
-from panodock.cli import CliError
+from panodock.errors import CliError
 
 CHOICES = ("xgboost", "paper", "search")
 

@@ -1,0 +1,72 @@
+"""Randomized scenarios for the Monte Carlo harness (seeded): people, paths, timing, battery,
+perception errors, pad faults and pilots, drawn from ranges that cover what a pad will meet."""
+
+from __future__ import annotations
+
+import math
+import random
+
+from panodock.harness.sim.scenario import PerceptionConfig, PersonPath, Scenario, ScenarioEvent
+
+TRIGGERS = ("start", "PRELANDING", "RETREAT", "HOVER", "LANDING", "EMERGENCY_LANDING")
+
+
+def _point(rng: random.Random, r_min: float, r_max: float) -> tuple[float, float]:
+    r = math.sqrt(rng.uniform(r_min * r_min, r_max * r_max))
+    a = rng.uniform(-math.pi, math.pi)
+    return r * math.cos(a), r * math.sin(a)
+
+
+def _person(rng: random.Random, pid: int) -> PersonPath:
+    kind = rng.choices(("stands", "leaves", "arrives", "crosses", "wanders"), (3, 3, 2, 2, 2))[0]
+    speed = rng.uniform(0.4, 1.5)
+    start_on = rng.choice(TRIGGERS)
+    t0 = round(rng.uniform(0.0, 8.0), 2)
+    if kind == "stands":
+        n, e = _point(rng, 0.0, 5.0)
+        return PersonPath(pid, ((0.0, n, e),), "start")
+    if kind == "leaves":
+        a = _point(rng, 0.3, 2.8)
+        b = _point(rng, 4.0, 7.0)
+    elif kind == "arrives":
+        a = _point(rng, 4.0, 7.0)
+        b = _point(rng, 0.0, 2.5)
+    elif kind == "crosses":
+        a = _point(rng, 4.5, 6.5)
+        b = (-a[0] + rng.uniform(-1, 1), -a[1] + rng.uniform(-1, 1))
+    else:
+        pts = [(0.0, *_point(rng, 0.5, 5.0))]
+        for _ in range(rng.randint(2, 4)):
+            n, e = _point(rng, 0.5, 5.0)
+            d = math.hypot(n - pts[-1][1], e - pts[-1][2])
+            pts.append((pts[-1][0] + d / speed + rng.uniform(0, 4), n, e))
+        return PersonPath(pid, tuple((t + t0, n, e) for t, n, e in [pts[0]] + pts[1:]), start_on)
+    d = math.hypot(b[0] - a[0], b[1] - a[1])
+    return PersonPath(pid, ((t0, *a), (t0 + d / speed, *b)), start_on)
+
+
+def random_scenario(rng: random.Random, index: int) -> Scenario:
+    people = tuple(_person(rng, k + 1) for k in range(rng.choices((0, 1, 2, 3, 5), (2, 4, 3, 2, 1))[0]))
+    events = []
+    if rng.random() < 0.2:
+        events.append(ScenarioEvent("battery", round(rng.uniform(0, 10), 2), rng.choice(TRIGGERS[:4]),
+                                    value=round(rng.uniform(0.08, 0.19), 3)))
+    if rng.random() < 0.12:
+        events.append(ScenarioEvent("pad_silent", round(rng.uniform(0, 10), 2), rng.choice(TRIGGERS),
+                                    duration_s=round(rng.uniform(0.3, 20.0), 2)))
+    if rng.random() < 0.05:
+        events.append(ScenarioEvent("pad_unhealthy", round(rng.uniform(0, 10), 2), rng.choice(TRIGGERS),
+                                    duration_s=round(rng.uniform(1.0, 15.0), 2)))
+    if rng.random() < 0.05:
+        events.append(ScenarioEvent("spoof_clear", round(rng.uniform(0, 10), 2), rng.choice(TRIGGERS),
+                                    duration_s=round(rng.uniform(1.0, 15.0), 2)))
+    if rng.random() < 0.04:
+        events.append(ScenarioEvent("pilot_mode", round(rng.uniform(0, 10), 2), rng.choice(TRIGGERS), value=3))
+    perception = PerceptionConfig(
+        miss_rate=round(rng.uniform(0.0, 0.2), 3), miss_rate_far=round(rng.uniform(0.0, 0.4), 3),
+        range_m=round(rng.uniform(6.0, 9.0), 2), distance_noise=round(rng.uniform(0.0, 0.15), 3),
+        bearing_noise_deg=round(rng.uniform(0.0, 5.0), 2), false_positive_rate=round(rng.uniform(0.0, 0.03), 3),
+        latency_s=round(rng.uniform(0.02, 0.15), 3), track_hold_s=round(rng.uniform(0.5, 1.5), 2))
+    params = {"PDA_ALPHA": rng.choice((0.0, 1.0, 1.5, 2.0)), "PDA_HOVER_TMO": round(rng.uniform(5.0, 20.0), 1)}
+    return Scenario(name=f"random-{index}", duration_s=150.0, params=params, people=people,
+                    events=tuple(events), perception=perception)
