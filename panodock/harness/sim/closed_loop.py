@@ -32,6 +32,7 @@ from panodock.clock import Clock, LockstepClock, RealClock
 from panodock.eventlog import JsonLinesLog
 from panodock.link import MavLink
 from panodock.params import ParamStore
+from panodock.px4 import LANDED_STATE_ON_GROUND
 from panodock.harness.sim.fault_proxy import FaultPlan, FaultProxy
 from panodock.harness.sim.pad_sim import PadSimulator
 from panodock.harness.sim.pad_world import PadWorld
