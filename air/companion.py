@@ -1,8 +1,10 @@
 """The air unit: PX4 vehicle interface + pad feed + mission FSM + setpoint streamer, wired.
 
-The FSM is pure; this shell feeds it snapshots at ``TICK_HZ``, streams its setpoint from its own
-thread, turns its command requests into MAVLink commands and their acks back into results, logs
-every event as a JSON line and tells the pad its landing state.
+The FSM is pure; the companion ticks it at ``TICK_HZ`` through :class:`air.shell.MissionShell`
+(the same tick the lockstep Monte Carlo loop flies): snapshots in, command requests out as MAVLink
+commands and their acks back as results, every event logged as a JSON line. Around that tick it
+connects and checks PX4, streams the setpoint from its own thread and tells the pad its landing
+state.
 """
 
 from __future__ import annotations
@@ -14,10 +16,12 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from air import landing_optimizer  # noqa: F401  (SciPy loads at start-up, not at the first solve in flight)
-from air.mission_types import CommandKind, Decision, MissionConfig
+from air.mission_types import Decision, MissionConfig
 from air.pad_feed import PadFeed
 from air.parameters import AIR_PARAMS
 from air.preflight import PX4_PARAMS, configuration_problems
+from air.px4_protocol import FINAL_OUTCOMES, mission_state_code
+from air.shell import MissionShell
 from air.vehicle import Px4Vehicle, SetpointStreamer
 from panodock.clock import Clock, RealClock
 from panodock.dialect import mavlink
@@ -30,13 +34,6 @@ from panodock.px4 import (AIRBORNE_LANDED_STATES, LANDED_STATE_ON_GROUND, MAIN_A
 
 TICK_HZ = 20.0
 LANDING_STATE_PERIOD_S = 0.5
-
-MAV_COMMANDS = {
-    CommandKind.SET_OFFBOARD: (mavlink.MAV_CMD_DO_SET_MODE, (1.0, float(MAIN_OFFBOARD), 0.0)),
-    CommandKind.ARM: (mavlink.MAV_CMD_COMPONENT_ARM_DISARM, (1.0,)),
-    CommandKind.DISARM: (mavlink.MAV_CMD_COMPONENT_ARM_DISARM, (0.0,)),
-    CommandKind.LAND_HERE: (mavlink.MAV_CMD_NAV_LAND, ()),
-}
 
 
 class ConfigurationError(RuntimeError):
@@ -89,7 +86,7 @@ class Companion:
         self.waypoints = waypoints
         self._mission_factory = mission_factory
         self.mission = None
-        self._pending: dict[CommandKind, object] = {}
+        self.shell: MissionShell | None = None
         self._stop = threading.Event()
         self._last_landing_state = -math.inf
         self._last_state: str | None = None
@@ -146,6 +143,8 @@ class Companion:
                     self.clock.sleep(0.05)
             self.feed.pad_position = pad_position
             self.mission = self._make_mission(pad_position)
+            self.shell = MissionShell(self.mission, vehicle=self.vehicle, feed=self.feed, setpoints=self.streamer,
+                                      command_timeout_s=self.values["PDA_CMD_TMO"], log=self.log)
             self.log.write({"t": self.clock.now(), "event": "start", "pad_position": pad_position})
             self.streamer.start()
             if self.streamer.task.realtime_priority:
@@ -155,7 +154,7 @@ class Companion:
             next_t = self.clock.now()
             while not self._stopped() and (deadline is None or self.clock.now() < deadline):
                 self.tick(self.clock.now())
-                if stop_when_done and self.mission.outcome in ("landed", "pilot", "aborted"):
+                if stop_when_done and self.mission.outcome in FINAL_OUTCOMES:
                     break
                 next_t += period
                 self.clock.sleep_until(next_t)
@@ -164,30 +163,9 @@ class Companion:
             self.clock.unregister()
 
     def tick(self, now: float) -> Decision:
-        vehicle = self.vehicle.snapshot(now)
-        feed = self.feed.snapshot(now)
-        self._collect_command_results(now)
-        decision = self.mission.step(vehicle, feed)
-        self.streamer.setpoint = decision.setpoint
-        for request in decision.commands:
-            command, params = MAV_COMMANDS[request.kind]
-            self._pending[request.kind] = self.vehicle.submit_command(
-                command, params, timeout_s=self.values["PDA_CMD_TMO"])
-            self.log.write({"t": now, "event": "command", "kind": request.kind.value, "reason": request.reason})
-        for event in decision.events:
-            self.log.write({"event": "transition", **event.to_json_dict()})
-        self._send_landing_state(now, vehicle)
+        decision = self.shell.tick(now)
+        self._send_landing_state(now, self.shell.last_vehicle)
         return decision
-
-    def _collect_command_results(self, now: float) -> None:
-        for kind, pending in list(self._pending.items()):
-            result = pending.result
-            if result is None:
-                continue
-            del self._pending[kind]
-            self.mission.command_result(kind, result.accepted, now, result.text)
-            self.log.write({"t": now, "event": "command_result", "kind": kind.value,
-                            "accepted": result.accepted, "detail": result.text})
 
     def _send_landing_state(self, now: float, vehicle) -> None:
         state = self.mission.state.value
@@ -202,7 +180,7 @@ class Companion:
             time_boot_ms=int((now - self._started) * 1000) & 0xFFFFFFFF, spot_north=spot_n, spot_east=spot_e,
             vehicle_north=pos[0] - pad[0], vehicle_east=pos[1] - pad[1], vehicle_down=pos[2] - pad[2],
             nearest_person_dm=0xFFFF, pad_id=int(self.values["PDA_PAD_ID"]),
-            state=getattr(mavlink, f"PANODOCK_MISSION_STATE_{state}", 0)))
+            state=mission_state_code(self.mission.state)))
 
     # -- shutdown ---------------------------------------------------------------------------
     def _stopped(self) -> bool:
@@ -214,7 +192,7 @@ class Companion:
     def shutdown(self) -> None:
         """Leave the vehicle in a safe state: Hold if we are flying it in OFFBOARD; then stop."""
         snap = self.vehicle.snapshot()
-        ours = self.mission is not None and self.mission.outcome not in ("landed", "pilot", "aborted")
+        ours = self.mission is not None and self.mission.outcome not in FINAL_OUTCOMES
         if ours and snap.armed and snap.main_mode == MAIN_OFFBOARD and snap.landed_state != LANDED_STATE_ON_GROUND:
             self.vehicle.submit_command(mavlink.MAV_CMD_DO_SET_MODE,
                                         (1.0, float(MAIN_AUTO), float(SUB_AUTO_LOITER)))

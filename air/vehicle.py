@@ -9,15 +9,15 @@ thread at a fixed rate (:class:`SetpointStreamer`) so nothing else can stall the
 from __future__ import annotations
 
 import threading
-from dataclasses import dataclass
 
 from air.mission_types import Setpoint, VehicleSnapshot
+from air.px4_protocol import CommandResult, command_long_params, command_result, vehicle_snapshot
 from panodock.clock import Clock, PeriodicTask, RealClock
 from panodock.dialect import mavlink
 from panodock.link import MavLink, heartbeat_sender
 from panodock.params.protocol import ParamProtocol
 from panodock.params.wire import decode_param_id, decode_value
-from panodock.px4 import battery_low, split_custom_mode
+from panodock.px4 import LANDED_STATE_UNDEFINED, battery_low, split_custom_mode
 
 PX4_STREAMS_HZ = {
     mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED: 30.0,
@@ -33,17 +33,6 @@ _IGNORE_YAW, _IGNORE_YAW_RATE = 0x400, 0x800
 
 class VehicleError(RuntimeError):
     """The vehicle did not answer, or refused, in a way the companion cannot work around."""
-
-
-@dataclass(frozen=True)
-class CommandResult:
-    command: int
-    result: int | None  # MAV_RESULT, None = no answer before the timeout
-    text: str
-
-    @property
-    def accepted(self) -> bool:
-        return self.result == mavlink.MAV_RESULT_ACCEPTED
 
 
 class _PendingCommand:
@@ -79,7 +68,7 @@ def setpoint_message(sp: Setpoint, target_system: int, target_component: int, ti
 
 
 class Px4Vehicle:
-    """MAVSDK-like view of one PX4 vehicle on a link; the companion is MAVLink component 191."""
+    """MAVSDK-like view of one PX4 vehicle on a link (the companion is component ``AIR_COMPONENT_ID``)."""
 
     def __init__(self, link: MavLink, *, clock: Clock | None = None, target_system: int = 1,
                  target_component: int = 1, heartbeat_timeout_s: float = 2.0,
@@ -102,7 +91,7 @@ class Px4Vehicle:
         self.armed = False
         self.main_mode = 0
         self.sub_mode = 0
-        self.landed_state = 0
+        self.landed_state = LANDED_STATE_UNDEFINED
         self.position: tuple[float, float, float] | None = None
         self.velocity: tuple[float, float, float] | None = None
         self.battery_remaining: float | None = None
@@ -132,11 +121,10 @@ class Px4Vehicle:
     def snapshot(self, now: float | None = None) -> VehicleSnapshot:
         now = self.clock.now() if now is None else now
         with self._lock:
-            return VehicleSnapshot(t=now, connected=self.connected(now), armed=self.armed,
-                                   main_mode=self.main_mode, sub_mode=self.sub_mode,
-                                   landed_state=self.landed_state if 0 <= self.landed_state <= 4 else 0,
-                                   position=self.position, velocity=self.velocity,
-                                   battery_remaining=self.battery_remaining, battery_low=self.battery_low)
+            return vehicle_snapshot(now, connected=self.connected(now), armed=self.armed,
+                                    main_mode=self.main_mode, sub_mode=self.sub_mode, landed_state=self.landed_state,
+                                    position=self.position, velocity=self.velocity,
+                                    battery_remaining=self.battery_remaining, battery_low=self.battery_low)
 
     def wait_connected(self, timeout_s: float) -> bool:
         deadline = self.clock.now() + timeout_s
@@ -151,7 +139,7 @@ class Px4Vehicle:
     def submit_command(self, command: int, params: tuple[float, ...] = (), *, timeout_s: float = 1.5,
                        resend_s: float = 0.5) -> _PendingCommand:
         """Send COMMAND_LONG now; resent every ``resend_s`` until acknowledged or ``timeout_s``."""
-        params = tuple(params) + (0.0,) * (7 - len(params))
+        params = command_long_params(params)
         now = self.clock.now()
         pending = _PendingCommand(command, params, now + timeout_s, now + resend_s, timeout_s)
         with self._lock:
@@ -269,8 +257,7 @@ class Px4Vehicle:
             pending.deadline = max(pending.deadline, now + 3.0)
             pending.resend_at = pending.deadline
             return
-        names = {0: "accepted", 1: "temporarily rejected", 2: "denied", 3: "unsupported", 4: "failed"}
-        pending.result = CommandResult(msg.command, msg.result, names.get(msg.result, f"result {msg.result}"))
+        pending.result = command_result(msg.command, msg.result)
 
     def _on_param_value(self, msg, now: float) -> None:
         if msg.get_srcComponent() != self.target_component:

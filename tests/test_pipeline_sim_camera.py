@@ -58,20 +58,14 @@ def _iou(box, ref) -> float:
     return inter / union if union > 0 else 0.0
 
 
-def test_closed_loop_with_camera_perception_lands_away_from_the_person(monkeypatch):
-    import panodock.harness.sim.lockstep_loop as lockstep
+def test_closed_loop_with_camera_perception_lands_away_from_the_person():
     from air.mission import Mission
+    from panodock.harness.sim.lockstep_loop import run_lockstep
 
-    class CameraWorld(PadWorld):
-        def __init__(self, scenario, *, seed: int = 0) -> None:
-            super().__init__(scenario, seed=seed)
-            self.camera = CameraPerception(self, seed=seed, size=(256, 256), rate_hz=10.0)
+    def camera(world: PadWorld):
+        return CameraPerception(world, seed=0, size=(256, 256), rate_hz=10.0).perceive
 
-        def perceive(self, t: float):
-            return self.camera.perceive(t)
-
-    monkeypatch.setattr(lockstep, "PadWorld", CameraWorld)
-    result = lockstep.run_lockstep(load_scenario("person_stays"), seed=0, mission_factory=Mission)
+    result = run_lockstep(load_scenario("person_stays"), seed=0, mission_factory=Mission, perception=camera)
     assert result.outcome == "landed" and result.violations == []
     assert "EMERGENCY_LANDING" in result.states
     assert result.min_person_distance_at_touchdown >= 0.5  # r_d

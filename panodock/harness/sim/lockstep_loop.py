@@ -1,21 +1,29 @@
-"""One closed-loop run in a single thread, no sockets: the same mission FSM and optimizer, the same
-simulated PX4 model and pad world, wired directly on simulated time (for Monte Carlo).
+"""One closed-loop run in a single thread, no sockets: the air unit's own tick
+(:class:`air.shell.MissionShell`, the same one the deployed companion runs) flies the simulated
+PX4 model through a pad world, wired directly on simulated time (for Monte Carlo).
 
-What the socket shell does is done here in the same order: PX4 telemetry becomes a
-VehicleSnapshot, pad frames (quantized like the dialect does) become a FeedSnapshot through the
-same ``judge_feed``, the FSM's setpoint is streamed at the setpoint rate and its commands are
-answered by the model.
+Only the carriers differ from the socket closed loop: the vehicle port reads PX4's telemetry
+values off the model (made a VehicleSnapshot by :func:`air.px4_protocol.vehicle_snapshot`) and
+has the model answer each command at once; the feed port holds the pad's newest frame (quantized
+like the dialect does) and status, judged by the same ``judge_feed``; the setpoint port hands each
+tick's setpoint to the model (the tick rate is the setpoint rate).
+
+The world (``world_factory``, today's :class:`PadWorld` by default) and what the pad perceives of
+it (``perception``, the world's own error model by default) are parameters; the clock is the
+physics step.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 
-from air.companion import MAV_COMMANDS, mission_config
-from air.mission_types import VehicleSnapshot
+from air.companion import mission_config
+from air.mission_types import Setpoint
 from air.pad_feed import PadStatus, judge_feed
 from air.parameters import AIR_PARAMS
+from air.px4_protocol import (AIR_COMPONENT_ID, FINAL_OUTCOMES, CommandResult, command_long_params, command_result,
+                              vehicle_snapshot)
+from air.shell import MissionShell
 from air.vehicle import setpoint_fields
 from panodock.dialect import mavlink
 from panodock.px4 import LANDED_STATE_ON_GROUND, battery_low
@@ -32,6 +40,10 @@ PAD_DT = 1.0 / 30.0
 SAMPLE_DT = 0.1
 PAD = (0.0, 0.0, 0.0)
 
+Perceive = Callable[[float], tuple[PadPerson, ...]]
+WorldFactory = Callable[..., PadWorld]  # (scenario, *, seed) -> world
+Perception = Callable[[PadWorld], Perceive]  # world -> what the pad reports at t
+
 
 def _quantized(persons: tuple[PadPerson, ...]) -> tuple[PadPerson, ...]:
     out = []
@@ -41,96 +53,169 @@ def _quantized(persons: tuple[PadPerson, ...]) -> tuple[PadPerson, ...]:
     return tuple(out)
 
 
-def run_lockstep(scenario: Scenario, *, seed: int, mission_factory: Callable, record: bool = False) -> SimResult:
-    values = AIR_PARAMS.defaults() | scenario.params
-    config = mission_config(values, pad_position=PAD, waypoints=scenario.waypoints)
-    mission = mission_factory(config)
-    model = Px4Model(seed=seed, physics_dt=PHYSICS_DT)
-    model.set_battery(scenario.battery)
-    world = PadWorld(scenario, seed=seed)
-    monitor = SafetyMonitor(SafetyRules(values["PDA_R_SCAN"], values["PDA_R_DANGER"], values["PDA_PRELAND_ALT"]), PAD)
-    track = Track()
-    healthy = PadStatus(0.0, mavlink.PANODOCK_PAD_HEALTH_HEALTHY, 0, 30.0, 0)
-    sick = PadStatus(0.0, mavlink.PANODOCK_PAD_HEALTH_UNHEALTHY, mavlink.PANODOCK_PAD_FAULT_CAMERA_STALLED, 0.0, 0)
-    frame, frame_at, status = None, None, None
-    frame_seq = 0
-    states = ["INIT"]
-    setpoint = None
-    t = 0.0
+class _Answered:
+    """A command the model answered at once."""
 
-    def sample(t: float) -> None:
+    __slots__ = ("result",)
+
+    def __init__(self, result: CommandResult) -> None:
+        self.result = result
+
+
+class ModelPorts:
+    """The simulated PX4 model as the shell's vehicle and setpoint ports, at time ``t``."""
+
+    def __init__(self, model: Px4Model) -> None:
+        self.model = model
+        self.t = 0.0
+
+    def snapshot(self, now: float):
+        m = self.model
+        return vehicle_snapshot(now, connected=True, armed=m.armed, main_mode=m.main_mode, sub_mode=m.sub_mode,
+                                landed_state=m.landed_state, position=m.position_ned, velocity=m.velocity_ned,
+                                battery_remaining=m.battery_remaining,
+                                battery_low=battery_low(m.battery_charge_state))
+
+    def submit_command(self, command: int, params: tuple[float, ...], *, timeout_s: float) -> _Answered:
+        result, _ = self.model.command_long(self.t, command, command_long_params(params),
+                                            source_component=AIR_COMPONENT_ID)
+        return _Answered(command_result(command, result))
+
+    @property
+    def setpoint(self) -> None:
+        return None  # handed to the model at once, not kept
+
+    @setpoint.setter
+    def setpoint(self, value: Setpoint | None) -> None:
+        if value is not None:
+            self.model.set_position_target(self.t, *setpoint_fields(value))
+
+
+class PadFrames:
+    """The pad's frames and status as the air unit holds them: the newest of each, judged at ``snapshot``."""
+
+    _HEALTHY = PadStatus(0.0, mavlink.PANODOCK_PAD_HEALTH_HEALTHY, 0, 30.0, 0)
+    _SICK = PadStatus(0.0, mavlink.PANODOCK_PAD_HEALTH_UNHEALTHY, mavlink.PANODOCK_PAD_FAULT_CAMERA_STALLED, 0.0, 0)
+
+    def __init__(self, world: PadWorld, perceive: Perceive, feed_timeout_s: float) -> None:
+        self.world, self.perceive, self.feed_timeout_s = world, perceive, feed_timeout_s
+        self.frame: PersonsFrame | None = None
+        self.frame_at: float | None = None
+        self.status: PadStatus | None = None
+        self._seq = 0
+        self._next_status = 0.0
+
+    def pad_cycle(self, t: float) -> None:
+        """The pad captures (always) and, unless silenced, sends a frame, and a status once a second."""
+        persons = self.perceive(t)
+        world = self.world
+        if not world.pad_sends(t):
+            return
+        latency = int(world.perception.latency_s * 1000)
+        self.frame = PersonsFrame(1, self._seq, int(t * 1000), latency, _quantized(persons))
+        self._seq = (self._seq + 1) & 0xFFFF
+        self.frame_at = t
+        if t + 1e-9 >= self._next_status:
+            self._next_status = t + 1.0
+            base = self._HEALTHY if world.pad_healthy(t) else self._SICK
+            self.status = PadStatus(t, base.health, base.faults, base.rate_hz, latency)
+
+    def snapshot(self, now: float):
+        return judge_feed(now, self.frame, self.frame_at, self.status, feed_timeout_s=self.feed_timeout_s,
+                          pad_position=PAD)
+
+
+class _Run:
+    """One lockstep run's parts: the mission in its shell, the model, the world, the safety monitor."""
+
+    def __init__(self, scenario: Scenario, seed: int, mission_factory: Callable, record: bool,
+                 world: PadWorld, perceive: Perceive) -> None:
+        self.scenario, self.record, self.world = scenario, record, world
+        self.values = values = AIR_PARAMS.defaults() | scenario.params
+        self.mission = mission_factory(mission_config(values, pad_position=PAD, waypoints=scenario.waypoints))
+        self.model = Px4Model(seed=seed, physics_dt=PHYSICS_DT)
+        self.model.set_battery(scenario.battery)
+        self.ports = ModelPorts(self.model)
+        self.pad = PadFrames(world, perceive, values["PDA_FEED_TMO"])
+        self.shell = MissionShell(self.mission, vehicle=self.ports, feed=self.pad, setpoints=self.ports,
+                                  command_timeout_s=values["PDA_CMD_TMO"])
+        rules = SafetyRules(values["PDA_R_SCAN"], values["PDA_R_DANGER"], values["PDA_PRELAND_ALT"])
+        self.monitor = SafetyMonitor(rules, PAD)
+        self.track = Track()
+        self.states = ["INIT"]
+
+    def fly(self) -> float:
+        """Physics at PHYSICS_DT, the pad at PAD_DT, the air unit at TICK_DT, truth at SAMPLE_DT:
+        until the mission ends or the scenario's time is up; the last instant."""
+        model, world, pad = self.model, self.world, self.pad
+        next_tick = next_pad = next_sample = 0.0
+        t = 0.0
+        for step in range(int(round(self.scenario.duration_s / PHYSICS_DT)) + 1):
+            t = step * PHYSICS_DT
+            model.step(t)
+            for event in world.due_events(t):
+                if event.action == "battery":
+                    model.set_battery(float(event.value))
+                elif event.action == "pilot_mode":
+                    model.pilot_set_mode(t, int(event.value), 0)
+            if t + 1e-9 >= next_pad:
+                next_pad += PAD_DT
+                pad.pad_cycle(t)
+            if t + 1e-9 >= next_tick:
+                next_tick += TICK_DT
+                if self.tick(t):
+                    break
+            if t + 1e-9 >= next_sample:
+                next_sample += SAMPLE_DT
+                self.sample(t)
+        self.sample(t)  # the last instant too (a touchdown just before the mission ended)
+        return t
+
+    def tick(self, t: float) -> bool:
+        """One tick of the air unit; True once the mission has ended."""
+        self.ports.t = t
+        self.shell.tick(t)
+        state = self.mission.state.value
+        self.world.note_state(state, t)
+        if state != self.states[-1]:
+            self.states.append(state)
+        return self.mission.outcome in FINAL_OUTCOMES
+
+    def sample(self, t: float) -> None:
+        world, model = self.world, self.model
         people = world.truth(t)
         true_pos = model.true_position_ned
-        monitor.sample(t, true_pos, model.true_velocity_ned[2], model.landed_state == LANDED_STATE_ON_GROUND,
-                       [(n, e) for _, n, e in people], not world.pad_sends(t) or not world.pad_healthy(t),
-                       mission.target_spot)
-        if record:
-            track.t.append(t)
-            track.vehicle.append(true_pos)
-            track.people.append(people)
-            track.state.append(mission.state.value)
+        self.monitor.sample(t, true_pos, model.true_velocity_ned[2], model.landed_state == LANDED_STATE_ON_GROUND,
+                            [(n, e) for _, n, e in people], not world.pad_sends(t) or not world.pad_healthy(t),
+                            self.mission.target_spot)
+        if self.record:
+            self.track.t.append(t)
+            self.track.vehicle.append(true_pos)
+            self.track.people.append(people)
+            self.track.state.append(self.mission.state.value)
 
-    next_tick = next_pad = next_sample = next_status = 0.0
-    steps = int(round(scenario.duration_s / PHYSICS_DT))
-    for step in range(steps + 1):
-        t = step * PHYSICS_DT
-        model.step(t)
-        for event in world.due_events(t):
-            if event.action == "battery":
-                model.set_battery(float(event.value))
-            elif event.action == "pilot_mode":
-                model.pilot_set_mode(t, int(event.value), 0)
-        if t + 1e-9 >= next_pad:
-            next_pad += PAD_DT
-            persons = world.perceive(t)
-            if world.pad_sends(t):
-                latency = int(world.perception.latency_s * 1000)
-                frame = PersonsFrame(1, frame_seq, int(t * 1000), latency, _quantized(persons))
-                frame_seq = (frame_seq + 1) & 0xFFFF
-                frame_at = t
-                if t + 1e-9 >= next_status:
-                    next_status = t + 1.0
-                    base = healthy if world.pad_healthy(t) else sick
-                    status = PadStatus(t, base.health, base.faults, base.rate_hz, latency)
-        if t + 1e-9 >= next_tick:
-            next_tick += TICK_DT
-            pos = model.position_ned
-            vehicle = VehicleSnapshot(t=t, connected=True, armed=model.armed, main_mode=model.main_mode,
-                                      sub_mode=model.sub_mode, landed_state=model.landed_state,
-                                      position=pos, velocity=model.velocity_ned,
-                                      battery_remaining=min(max(model.battery_remaining, 0.0), 1.0),
-                                      battery_low=battery_low(model.battery_charge_state))
-            feed = judge_feed(t, frame, frame_at, status, feed_timeout_s=values["PDA_FEED_TMO"], pad_position=PAD)
-            decision = mission.step(vehicle, feed)
-            for request in decision.commands:
-                command, params = MAV_COMMANDS[request.kind]
-                params7 = tuple(params) + (0.0,) * (7 - len(params))
-                result, _ = model.command_long(t, command, params7, source_component=191)
-                mission.command_result(request.kind, result == mavlink.MAV_RESULT_ACCEPTED, t, f"result {result}")
-            setpoint = decision.setpoint
-            if setpoint is not None:
-                mask, sp_pos, sp_vel, yaw = setpoint_fields(setpoint)
-                model.set_position_target(t, mask, sp_pos, sp_vel, yaw)
-            state = mission.state.value
-            world.note_state(state, t)
-            if state != states[-1]:
-                states.append(state)
-            if mission.outcome in ("landed", "pilot", "aborted"):
-                break
-        if t + 1e-9 >= next_sample:
-            next_sample += SAMPLE_DT
-            sample(t)
-    sample(t)  # the last instant too (a touchdown just before the mission ended)
-    outcome = mission.outcome
-    violations = list(monitor.violations)
-    if outcome is None:
-        violations.append(f"run ended in {mission.state.value} without a decision")
-        outcome = "aborted"
-    elif outcome == "aborted" and (monitor.airborne or model.armed):
-        violations.append("mission aborted in the air")  # a refusal on the ground before take-off is safe
-    return SimResult(scenario=scenario.name, outcome=outcome, touchdown=monitor.touchdown,
-                     min_person_distance_at_touchdown=monitor.min_person_distance_at_touchdown,
-                     states=states, violations=violations, sim_s=t, wall_s=0.0, pad=PAD,
-                     target_spot=mission.target_spot, alpha=values["PDA_ALPHA"], r_scan=values["PDA_R_SCAN"],
-                     r_search=values["PDA_R_SEARCH"], r_danger=values["PDA_R_DANGER"],
-                     events=[e.to_json_dict() for e in mission.events], track=track)
+    def result(self, t: float) -> SimResult:
+        mission, monitor, values = self.mission, self.monitor, self.values
+        outcome = mission.outcome
+        violations = list(monitor.violations)
+        if outcome is None:
+            violations.append(f"run ended in {mission.state.value} without a decision")
+            outcome = "aborted"
+        elif outcome == "aborted" and (monitor.airborne or self.model.armed):
+            violations.append("mission aborted in the air")  # a refusal on the ground before take-off is safe
+        return SimResult(scenario=self.scenario.name, outcome=outcome, touchdown=monitor.touchdown,
+                         min_person_distance_at_touchdown=monitor.min_person_distance_at_touchdown,
+                         states=self.states, violations=violations, sim_s=t, wall_s=0.0, pad=PAD,
+                         target_spot=mission.target_spot, alpha=values["PDA_ALPHA"], r_scan=values["PDA_R_SCAN"],
+                         r_search=values["PDA_R_SEARCH"], r_danger=values["PDA_R_DANGER"],
+                         events=[e.to_json_dict() for e in mission.events], track=self.track)
+
+
+def run_lockstep(scenario: Scenario, *, seed: int, mission_factory: Callable, record: bool = False,
+                 world_factory: WorldFactory = PadWorld, perception: Perception | None = None) -> SimResult:
+    """Fly ``scenario`` once on simulated time. ``world_factory(scenario, seed=seed)`` makes the world;
+    ``perception(world)`` (default: ``world.perceive``) says what the pad reports at each instant."""
+    world = world_factory(scenario, seed=seed)
+    perceive = world.perceive if perception is None else perception(world)
+    run = _Run(scenario, seed, mission_factory, record, world, perceive)
+    return run.result(run.fly())
