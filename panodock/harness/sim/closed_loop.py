@@ -12,45 +12,40 @@ the FCU link (loss, delay, duplication, reordering, corruption, outages); ``RunO
 kills a unit mid-flight (no shutdown: a crash) and starts a fresh one later, the pad (the ground
 unit) or the air unit. The safety monitor counts the pad feed as truly unknown while the pad is
 down or nothing intact has come through its proxy for longer than the feed timeout.
+
+The world, what the pad perceives of it and the clock are parameters of :func:`run_scenario`
+(defaults: :class:`PadWorld`, ``RunOptions.perception``, a clock chosen by the options). The units'
+threads and their lifecycle (start, crash, restart, stop) are :class:`~panodock.harness.sim.rig.Rig`'s;
+this module decides what to run, samples ground truth and assembles the result.
 """
 
 from __future__ import annotations
 
 import math
-import os
-import socket
-import stat
 import tempfile
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from air.companion import Companion
-from air.parameters import AIR_COMPONENT_ID, AIR_PARAMS
+from air.parameters import AIR_PARAMS
 from panodock.clock import Clock, LockstepClock, RealClock
 from panodock.eventlog import JsonLinesLog
-from panodock.link import MavLink
 from panodock.params import ParamStore
 from panodock.px4 import LANDED_STATE_ON_GROUND
 from panodock.harness.sim.fault_proxy import FaultPlan, FaultProxy
-from panodock.harness.sim.pad_sim import PadSimulator
 from panodock.harness.sim.pad_world import PadWorld
 from panodock.harness.sim.result import SimResult, Track
+from panodock.harness.sim.rig import Rig, free_udp_port
 from panodock.harness.sim.safety import SafetyMonitor, SafetyRules
 from panodock.harness.sim.scenario import Scenario
-from panodock.signing import SigningConfig
+
+__all__ = ["RESTART_UNITS", "SIM_HOOKS", "Restart", "RunOptions", "free_udp_port", "run_scenario"]
 
 SAMPLE_PERIOD_S = 0.1
 SIM_HOOKS = ("battery", "pilot_mode")
 RESTART_UNITS = ("pad", "air")
-RESTART_POLL_S = 0.005
-
-
-def free_udp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 @dataclass(frozen=True)
@@ -101,21 +96,23 @@ class RunOptions:
     detector: str = "oracle"  # with camera perception: "oracle" (the renderer's labels) or "yolo" (shipped network)
 
 
-def _key_file(directory: Path) -> bytes:
-    key = os.urandom(32)
-    path = directory / "pad.key"
-    path.write_bytes(key)
-    os.chmod(path, stat.S_IRUSR | stat.S_IWUSR)
-    return key
+Perceive = Callable[[float], tuple]
+Perception = Callable[[PadWorld], Perceive]  # world -> what the pad reports at t
 
 
-def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> SimResult:
+def run_scenario(scenario: Scenario, options: RunOptions = RunOptions(), *,
+                 world_factory: Callable[..., PadWorld] = PadWorld, perception: Perception | None = None,
+                 clock: Clock | None = None) -> SimResult:
+    """Fly ``scenario`` once over sockets. ``world_factory(scenario, seed=options.seed)`` makes the
+    world; ``perception(world)`` says what the pad reports (default: ``options.perception``); the
+    clock defaults to a lockstep clock (``options.lockstep``) or the real one."""
     external = options.fcu_url is not None
     faults = options.faults or FaultPlan()
     if external and (faults.fcu is not None or options.px4_params or options.restarts):
         raise ValueError("FCU-link faults, PX4 parameters and restarts need the simulated vehicle (no fcu_url)")
-    clock: Clock = RealClock() if (external or not options.lockstep) else \
-        LockstepClock(max_time=scenario.duration_s + 30.0)
+    if clock is None:
+        clock = RealClock() if (external or not options.lockstep) else \
+            LockstepClock(max_time=scenario.duration_s + 30.0)
     wall0 = time.monotonic()
     values = AIR_PARAMS.defaults() | scenario.params
     if options.alpha is not None:
@@ -123,98 +120,61 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> SimR
     store = ParamStore(AIR_PARAMS, None, dict(values))
     for name, value in list(values.items()):
         store.set(name, value, persist=False)  # validate overrides
-    world = PadWorld(scenario, seed=options.seed)
-    perceive = _perception(options, world)
+    world = world_factory(scenario, seed=options.seed)
+    perceive = (perception or _perception(options))(world)
     with tempfile.TemporaryDirectory(prefix="panodock-sim-") as tmp:
-        key = _key_file(Path(tmp))
-        pad_port = free_udp_port()
-        proxies: dict[str, FaultProxy] = {}
-        if faults.pad is not None:
-            proxies["pad"] = FaultProxy(("127.0.0.1", pad_port), faults.pad, clock=clock, seed=options.seed,
-                                        name="pad")
-        vehicle_sim = None
-        if external:
-            fcu_url = options.fcu_url
-        else:
-            from panodock.harness.px4.vehicle import SimulatedPx4
-
-            fcu_port = free_udp_port()
-            fcu_url = f"udpin:127.0.0.1:{fcu_port}"
-            vehicle_port = fcu_port
-            if faults.fcu is not None:
-                proxies["fcu"] = FaultProxy(("127.0.0.1", fcu_port), faults.fcu, clock=clock, seed=options.seed,
-                                            name="fcu")
-                vehicle_port = proxies["fcu"].port
-            vehicle_sim = SimulatedPx4(f"udpout:127.0.0.1:{vehicle_port}", clock=clock, seed=options.seed,
-                                       noise=options.noise)
-            vehicle_sim.set_battery(scenario.battery)
-            for name, value in options.px4_params:
-                if not vehicle_sim.model.set_param(name, value):
-                    raise ValueError(f"simulated PX4 refused {name}={value}")
         log = JsonLinesLog(options.event_log, fsync=False)
-        pad_url = f"udpout:127.0.0.1:{proxies['pad'].port if 'pad' in proxies else pad_port}"
-        rig = _Rig(clock=clock, world=world, values=values, scenario=scenario, fcu_url=fcu_url,
-                   pad_port=pad_port, pad_url=pad_url, key=key, log=log, perceive=perceive)
-        rig.new_air_unit(store)
-        t0 = clock.now()
-        rig.t0 = t0
-        rig.deadline = t0 + scenario.duration_s
-        rig.pad = PadSimulator(world, url=pad_url, key=key, clock=clock, t0=t0, perceive=perceive)
+        rig = Rig(clock=clock, world=world, values=values, scenario=scenario, key_dir=Path(tmp), faults=faults,
+                  seed=options.seed, fcu_url=options.fcu_url, noise=options.noise, px4_params=options.px4_params,
+                  log=log, perceive=perceive)
+        rig.prepare(store)
         rules = SafetyRules(r_scan=values["PDA_R_SCAN"], r_danger=values["PDA_R_DANGER"],
                             prelanding_alt=values["PDA_PRELAND_ALT"])
-        recorder = _Recorder(rig, vehicle_sim, rules, options.restarts, proxies.get("pad"))
+        recorder = _Recorder(rig, rules, options.restarts)
         try:
-            clock.register()  # simulated time waits until every unit has started
-            try:
-                for proxy in proxies.values():
-                    proxy.start()
-                if vehicle_sim is not None:
-                    vehicle_sim.start()
-                rig.start_air_unit()
-                rig.pad.start()
-                recorder.start()
-            finally:
-                clock.unregister()
+            rig.start(recorder)
             rig.wait_for_flights()
         finally:
-            recorder.stop()
-            rig.companion.shutdown()
-            rig.pad.stop()
-            if vehicle_sim is not None:
-                vehicle_sim.stop()
-            for proxy in proxies.values():
-                proxy.stop()
-            if isinstance(clock, LockstepClock):
-                clock.stop()
-            rig.close_links()
-    companion = rig.companion
-    report = rig.report
+            rig.stop(recorder)
+    return _result(scenario, rig, recorder, values, sim_s=clock.now() - rig.t0, wall_s=time.monotonic() - wall0)
+
+
+def _result(scenario: Scenario, rig: Rig, recorder: _Recorder, values: dict, *, sim_s: float,
+            wall_s: float) -> SimResult:
+    companion, records = rig.companion, rig.log.records
     mission = companion.mission
+    link_stats: dict = {"pad": rig.link_totals("pad"), "fcu": rig.link_totals("fcu"),
+                        "frames_received": rig.frames_received()}
+    if rig.proxies:
+        link_stats["faults"] = {name: proxy.stats() for name, proxy in rig.proxies.items()}
+    if recorder.restarts_asked:
+        link_stats["restarts"] = recorder.restart_log
+    monitor = recorder.monitor
+    return SimResult(
+        scenario=scenario.name, outcome=(mission.outcome if mission is not None else None) or "aborted",
+        touchdown=monitor.touchdown, min_person_distance_at_touchdown=monitor.min_person_distance_at_touchdown,
+        states=_states(records), violations=_violations(rig, monitor), sim_s=sim_s, wall_s=wall_s,
+        pad=companion.feed.pad_position or (0.0, 0.0, 0.0),
+        target_spot=mission.target_spot if mission is not None else None,
+        alpha=values["PDA_ALPHA"], r_scan=values["PDA_R_SCAN"], r_search=values["PDA_R_SEARCH"],
+        r_danger=values["PDA_R_DANGER"], events=records, track=recorder.track, link_stats=link_stats)
+
+
+def _violations(rig: Rig, monitor: SafetyMonitor) -> list[str]:
+    """The safety monitor's, and the run's own: a refusal to start, no decision, an abort in the air
+    (except a restarted air unit refusing to take over a vehicle it does not fly in OFFBOARD)."""
+    mission, report = rig.companion.mission, rig.report
     outcome = (mission.outcome if mission is not None else None) or "aborted"
-    violations = list(recorder.monitor.violations)
-    abort = next((e for e in reversed(log.records) if e.get("to") == "ABORTED"), {})
+    violations = list(monitor.violations)
+    abort = next((e for e in reversed(rig.log.records) if e.get("to") == "ABORTED"), {})
     if report is not None and report.problems:
         violations.append("air unit refused to start: " + "; ".join(report.problems))
     elif mission is not None and mission.outcome is None:
         violations.append(f"run ended in {mission.state.value} without a decision")
-    elif outcome == "aborted" and recorder.monitor.airborne \
+    elif outcome == "aborted" and monitor.airborne \
             and not (rig.air_boots > 1 and abort.get("cause") == "airborne_start_not_offboard"):
         violations.append("air unit aborted: " + abort.get("reason", "?"))
-    states = _states(log.records)
-    link_stats: dict = {"pad": rig.link_totals("pad"), "fcu": rig.link_totals("fcu"),
-                        "frames_received": rig.frames_received()}
-    if proxies:
-        link_stats["faults"] = {name: proxy.stats() for name, proxy in proxies.items()}
-    if options.restarts:
-        link_stats["restarts"] = recorder.restart_log
-    return SimResult(
-        scenario=scenario.name, outcome=outcome, touchdown=recorder.monitor.touchdown,
-        min_person_distance_at_touchdown=recorder.monitor.min_person_distance_at_touchdown,
-        states=states, violations=violations, sim_s=clock.now() - rig.t0, wall_s=time.monotonic() - wall0,
-        pad=companion.feed.pad_position or (0.0, 0.0, 0.0),
-        target_spot=mission.target_spot if mission is not None else None,
-        alpha=values["PDA_ALPHA"], r_scan=values["PDA_R_SCAN"], r_search=values["PDA_R_SEARCH"],
-        r_danger=values["PDA_R_DANGER"], events=log.records, track=recorder.track, link_stats=link_stats)
+    return violations
 
 
 def _states(records: list[dict]) -> list[str]:
@@ -225,144 +185,28 @@ def _states(records: list[dict]) -> list[str]:
     return states
 
 
-def _on_clock(clock: Clock, work) -> None:
-    """Run ``work`` (which joins threads that sleep on ``clock``) on a helper thread while the
-    calling clock participant keeps sleeping on the clock, so that simulated time can move on."""
-    helper = threading.Thread(target=work, name="restart-helper", daemon=True)
-    helper.start()
-    while helper.is_alive():
-        if getattr(clock, "stopped", False):
-            helper.join(timeout=5.0)
-            return
-        clock.sleep(RESTART_POLL_S)
-
-
-def _perception(options: RunOptions, world: PadWorld):
+def _perception(options: RunOptions) -> Perception:
     """What the simulated pad reports: the world's error model, or the camera pipeline on rendered frames."""
     if options.perception == "truth":
-        return world.perceive
+        return lambda world: world.perceive
     if options.perception == "camera":
         from panodock.harness.sim.camera import CameraPerception
 
-        return CameraPerception(world, seed=options.seed, size=(320, 320), rate_hz=15.0,
-                                detector=options.detector).perceive
+        return lambda world: CameraPerception(world, seed=options.seed, size=(320, 320), rate_hz=15.0,
+                                              detector=options.detector).perceive
     raise ValueError(f"perception must be 'truth' or 'camera', not {options.perception!r}")
-
-
-class _Rig:
-    """The units of one run that can be killed and started again: the air unit and the pad."""
-
-    def __init__(self, *, clock: Clock, world: PadWorld, values: dict, scenario: Scenario, fcu_url: str,
-                 pad_port: int, pad_url: str, key: bytes, log: JsonLinesLog, perceive=None) -> None:
-        self.clock, self.world, self.values, self.scenario = clock, world, values, scenario
-        self.perceive = perceive
-        self.fcu_url, self.pad_port, self.pad_url, self.key, self.log = fcu_url, pad_port, pad_url, key, log
-        self.t0 = 0.0
-        self.deadline = math.inf
-        self.companion: Companion | None = None
-        self.pad: PadSimulator | None = None
-        self.flight: threading.Thread | None = None
-        self.report = None
-        self.air_boots = 0
-        self.restarting = threading.Event()
-        self._links: list[tuple[MavLink, MavLink]] = []
-        self._closed_stats: list[tuple[dict, dict, int]] = []
-
-    # -- the air unit ----------------------------------------------------------------------------
-    def new_air_unit(self, store: ParamStore | None = None) -> None:
-        fcu = MavLink(self.fcu_url, source_system=1, source_component=AIR_COMPONENT_ID)
-        pad_link = MavLink(f"udpin:127.0.0.1:{self.pad_port}", source_system=1, source_component=AIR_COMPONENT_ID,
-                           signing=SigningConfig(self.key))
-        self._links.append((fcu, pad_link))
-        if store is None:
-            store = ParamStore(AIR_PARAMS, None, dict(self.values))
-        self.companion = Companion(fcu=fcu, pad=pad_link, store=store, clock=self.clock, event_log=self.log,
-                                   waypoints=self.scenario.waypoints)
-        self.air_boots += 1
-
-    def start_air_unit(self) -> None:
-        companion = self.companion
-        companion.start_links()
-        max_s = self.scenario.duration_s if self.air_boots == 1 else max(0.0, self.deadline - self.clock.now())
-
-        def fly() -> None:
-            self.report = companion.run(max_s=max_s)
-
-        self.flight = threading.Thread(target=fly, name="companion", daemon=True)
-        self.flight.start()
-
-    def kill_air_unit(self) -> None:
-        """A crash: every thread of the air unit stops, no Hold is asked, its sockets close."""
-        self.restarting.set()
-        companion, flight = self.companion, self.flight
-        companion.request_stop()
-
-        def stop_threads() -> None:
-            companion.streamer.stop()
-            companion.feed.stop()
-            companion.vehicle.stop()
-            if flight is not None:
-                flight.join(timeout=5.0)
-
-        _on_clock(self.clock, stop_threads)
-        fcu, pad_link = self._links[-1]
-        self._closed_stats.append((fcu.stats.as_dict(), pad_link.stats.as_dict(), companion.feed.frames_received))
-        fcu.close()
-        pad_link.close()
-
-    def restart_air_unit(self) -> None:
-        self.new_air_unit()
-        self.start_air_unit()
-        self.restarting.clear()
-
-    def wait_for_flights(self) -> None:
-        """Until the air unit's (last) flight ends; a restart in progress is waited for."""
-        while True:
-            flight = self.flight
-            flight.join()
-            while self.restarting.is_set() and not getattr(self.clock, "stopped", False):
-                time.sleep(0.005)
-            if self.flight is flight and not self.restarting.is_set():
-                return
-            if getattr(self.clock, "stopped", False) and self.flight is flight:
-                return
-
-    # -- the pad ---------------------------------------------------------------------------------
-    def kill_pad(self) -> None:
-        _on_clock(self.clock, self.pad.stop)
-
-    def restart_pad(self) -> None:
-        # the world is physical truth and stays; the pad's frame counter and links start afresh
-        self.pad = PadSimulator(self.world, url=self.pad_url, key=self.key, clock=self.clock, t0=self.t0,
-                                perceive=self.perceive)
-        self.pad.start()
-
-    # -- totals ----------------------------------------------------------------------------------
-    def link_totals(self, which: str) -> dict[str, int]:
-        fcu, pad_link = self._links[-1]
-        rows = [s[0] if which == "fcu" else s[1] for s in self._closed_stats]
-        rows.append((fcu if which == "fcu" else pad_link).stats.as_dict())
-        return {k: sum(r[k] for r in rows) for k in rows[0]}
-
-    def frames_received(self) -> int:
-        return sum(s[2] for s in self._closed_stats) + self.companion.feed.frames_received
-
-    def close_links(self) -> None:
-        for fcu, pad_link in self._links:
-            fcu.close()
-            pad_link.close()
 
 
 class _Recorder:
     """Samples ground truth at 10 Hz: the safety monitor, the plot's tracks, the sim hooks, and
     the restarts (timed from the air unit's transitions in its event log)."""
 
-    def __init__(self, rig: _Rig, vehicle_sim, rules: SafetyRules, restarts: tuple[Restart, ...],
-                 pad_proxy: FaultProxy | None) -> None:
-        self.rig, self.world, self.vehicle_sim, self.clock = rig, rig.world, vehicle_sim, rig.clock
+    def __init__(self, rig: Rig, rules: SafetyRules, restarts: tuple[Restart, ...]) -> None:
+        self.rig, self.world, self.vehicle_sim, self.clock = rig, rig.world, rig.vehicle_sim, rig.clock
         self.rules, self.t0 = rules, rig.t0
         self.feed_timeout_s = float(rig.values["PDA_FEED_TMO"])
-        self.pad_proxy = pad_proxy
+        self.pad_proxy: FaultProxy | None = rig.proxies.get("pad")
+        self.restarts_asked = bool(restarts)
         self.monitor: SafetyMonitor | None = None
         self.track = Track()
         self.restart_log: list[dict] = []
@@ -387,9 +231,8 @@ class _Recorder:
         sim = self.vehicle_sim
         if sim is not None:
             model = sim.model
-            pos = getattr(model, "true_position_ned", model.position_ned)
-            vel = getattr(model, "true_velocity_ned", model.velocity_ned)
-            return tuple(pos), tuple(vel), model.landed_state == LANDED_STATE_ON_GROUND
+            return tuple(model.true_position_ned), tuple(model.true_velocity_ned), \
+                model.landed_state == LANDED_STATE_ON_GROUND
         snap = self.rig.companion.vehicle.snapshot()
         if snap.position is None:
             return None
