@@ -4,21 +4,18 @@ and the air unit's event log (``panodock log summary``).
 Each reader must either return a value or raise its own error (a ValueError subclass naming the
 file); anything else is a crash. Seeds: ``tests/fuzz_corpus/{scenarios,waypoints,datasets,event_logs}``.
 
-The crashes this fuzzing found in readers maintained elsewhere are listed in ``KNOWN_CRASHES``
-(reported, each with a minimal reproducer below marked ``xfail(strict=True)``); the properties let
-exactly those pass so that they keep looking for new ones, and the reproducers turn red once a
-fix lands, so that the entry is removed.
+The crashes this fuzzing found (readers that raised TypeError, UnicodeDecodeError, OverflowError ...
+instead of their own error) are fixed; each keeps a minimal reproducer at the end of this file.
 """
 
 from __future__ import annotations
 
 import json
 import os
-import traceback
 from pathlib import Path
 
 import pytest
-from hypothesis import HealthCheck, event, given, settings
+from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from air.waypoints import WaypointError, load_waypoints
@@ -31,19 +28,6 @@ EXAMPLES = int(os.environ.get("PANODOCK_FUZZ_EXAMPLES", "100"))
 FUZZ = settings(max_examples=EXAMPLES, deadline=None, derandomize=not LONG_RUN, database=None,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 CORPUS = Path(__file__).with_name("fuzz_corpus")
-REPO = Path(__file__).resolve().parents[1]
-KNOWN_CRASHES = {  # (file, exact exception type) found here, reported, reproduced below
-}
-
-
-def _known(exc: BaseException) -> bool:
-    frames = [f for f in traceback.extract_tb(exc.__traceback__)
-              if f.filename.startswith(str(REPO)) and "/tests/" not in f.filename]
-    site = (Path(frames[-1].filename).name, type(exc)) if frames else None
-    if site in KNOWN_CRASHES:
-        event(f"known crash: {site[0]} {site[1].__name__}")  # counted in --hypothesis-show-statistics
-        return True
-    return False
 
 
 def _seeds(folder: str, pattern: str = "*") -> list[bytes]:
@@ -118,10 +102,6 @@ def test_scenario_dicts_give_a_scenario_or_a_scenario_error(body):
     except ScenarioError as exc:
         assert "fuzz.json" in str(exc)
         return
-    except Exception as exc:
-        if _known(exc):
-            return
-        raise
     assert scenario.name == body["name"] and scenario.duration_s >= 1
 
 
@@ -134,9 +114,6 @@ def test_scenario_files_give_a_scenario_or_a_scenario_error(tmp_path_factory, co
         load_scenario(path)
     except ScenarioError as exc:
         assert str(path) in str(exc)
-    except Exception as exc:
-        if not _known(exc):
-            raise
 
 
 # -------------------------------------------------------------------------------- waypoints
@@ -180,9 +157,6 @@ def test_dataset_files_give_records_or_a_label_format_error(tmp_path_factory, co
         readers[name](path)
     except label_error as exc:
         assert str(path) in str(exc)
-    except Exception as exc:
-        if not _known(exc):
-            raise
 
 
 COCO_KEYS = ["images", "annotations", "categories", "id", "image_id", "bbox", "file_name", "width", "height",
@@ -199,12 +173,9 @@ def test_coco_structures_give_records_or_a_label_format_error(tmp_path_factory, 
         readers["coco.json"](path)
     except label_error as exc:
         assert str(path) in str(exc)
-    except Exception as exc:
-        if not _known(exc):
-            raise
 
 
-# ------------------------------------------------------------------- known crashes (reported)
+# ------------------------------------------------------------------- crashes found here, fixed
 @pytest.mark.parametrize("body", [
     {"name": "x", "expect": None}, {"name": "x", "people": None}, {"name": "x", "events": 1.5},
     {"name": "x", "waypoints": None}, {"name": "x", "people": [{"id": [1], "path": [[0, 1, 1]]}]},

@@ -158,10 +158,6 @@ class Px4Model:
         return m.MAV_STATE_CRITICAL if self._commander.failsafe else m.MAV_STATE_ACTIVE
 
     @property
-    def failsafe_active(self) -> bool:
-        return self._commander.failsafe
-
-    @property
     def landed(self) -> bool:
         """The land detector's verdict (always True while disarmed, as in PX4)."""
         return self._land.landed

@@ -179,7 +179,3 @@ class Px4Navigator:
         if phase in (RtlPhase.DESCEND, RtlPhase.WAIT):
             return NavOutput(MotionSetpoint(position=(home[0], home[1], self._rtl_descend_z)), limits)
         return self._land_output(position, home, p, home)
-
-    @property
-    def rtl_phase(self) -> int:
-        return self._rtl_phase

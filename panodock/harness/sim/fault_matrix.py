@@ -22,7 +22,6 @@ from panodock.harness.sim.closed_loop import Restart
 from panodock.harness.sim.fault_proxy import FaultPlan, LinkFaults
 
 UNSAFE_KEYS = ("touchdown", "inside r_s", "unknown feed", "crash")
-GROUND_ABORTS = ("offboard_refused", "arm_refused", "offboard_lost_before_arming")
 TERMINAL = ("LANDED", "PILOT", "ABORTED")
 
 
