@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 
 from panodock.harness.sim.closed_loop import SIM_HOOKS, RunOptions, run_scenario
+from panodock.harness.sim.pad_world import PadWorld
 from panodock.harness.sim.result import expectation_problems
 from panodock.harness.sim.scenario import builtin_names, load_scenario
 
@@ -57,3 +58,21 @@ def test_camera_perception_with_the_shipped_detector_network(fcu_url):
     assert result.violations == []
     assert expectation_problems(result, scenario.expect) == []
 
+
+
+def test_world_and_perception_are_parameters(fcu_url):
+    """A blind pad (the injected perception reports nobody) lets the air unit descend next to the
+    person of the injected world; the safety monitor, judging that world's truth, calls it out."""
+    if fcu_url:
+        pytest.skip("judges the simulated vehicle's truth")
+    made = []
+
+    def world_factory(scenario, *, seed):
+        made.append((scenario.name, seed))
+        return PadWorld(scenario, seed=seed)
+
+    result = run_scenario(load_scenario("person_stays"), RunOptions(seed=1), world_factory=world_factory,
+                          perception=lambda world: (lambda t: ()))
+    assert made == [("person_stays", 1)]
+    assert "HOVER" not in result.states and result.outcome == "landed"
+    assert any("inside r_s" in v for v in result.violations)

@@ -8,6 +8,7 @@ import pytest
 from air.mission import Mission
 from panodock.harness.sim.lockstep_loop import run_lockstep
 from panodock.harness.sim.monte_carlo import run_monte_carlo
+from panodock.harness.sim.pad_world import PadWorld
 from panodock.harness.sim.result import expectation_problems
 from panodock.harness.sim.scenario import builtin_names, load_scenario
 
@@ -35,3 +36,26 @@ def test_small_monte_carlo_batch_has_no_violations():
     report = run_monte_carlo(24, seed=7, algorithm="ours", workers=1)
     assert report["runs"] == 24 and report["violations"] == 0
     assert report["landed"] + report["holding"] + report["pilot"] == 24
+
+
+def test_the_world_is_a_parameter():
+    made = []
+
+    def world_factory(scenario, *, seed):
+        made.append((scenario.name, seed))
+        return PadWorld(scenario, seed=seed)
+
+    scenario = load_scenario("person_leaves")
+    injected = run_lockstep(scenario, seed=3, mission_factory=Mission, world_factory=world_factory)
+    default = run_lockstep(scenario, seed=3, mission_factory=Mission)
+    assert made == [("person_leaves", 3)]
+    assert (injected.states, injected.touchdown, injected.events) == (default.states, default.touchdown, default.events)
+
+
+def test_a_blind_pad_lands_on_the_person_and_the_monitor_judges_by_truth():
+    """Perception is a parameter: a pad that reports nobody lets the FSM descend, and the safety
+    monitor, which sees the world's true people, calls it out."""
+    result = run_lockstep(load_scenario("person_stays"), seed=0, mission_factory=Mission,
+                          perception=lambda world: (lambda t: ()))
+    assert "HOVER" not in result.states and result.outcome == "landed"
+    assert any("inside r_s" in v for v in result.violations)
