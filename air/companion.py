@@ -20,7 +20,7 @@ from air.mission_types import Decision, MissionConfig
 from air.pad_feed import PadFeed
 from air.parameters import AIR_PARAMS
 from air.preflight import PX4_PARAMS, configuration_problems
-from air.px4_protocol import FINAL_OUTCOMES, mission_state_code
+from air.px4_protocol import FINAL_OUTCOMES, HOLD_COMMAND, mission_state_code
 from air.shell import MissionShell
 from air.vehicle import Px4Vehicle, SetpointStreamer
 from panodock.clock import Clock, RealClock
@@ -29,8 +29,7 @@ from panodock.eventlog import JsonLinesLog
 from panodock.link import MavLink
 from panodock.params import ParamStore
 from panodock.params.protocol import ParamProtocol
-from panodock.px4 import (AIRBORNE_LANDED_STATES, LANDED_STATE_ON_GROUND, MAIN_AUTO, MAIN_OFFBOARD,
-                          SUB_AUTO_LOITER)
+from panodock.px4 import AIRBORNE_LANDED_STATES, LANDED_STATE_ON_GROUND, MAIN_OFFBOARD
 
 TICK_HZ = 20.0
 LANDING_STATE_PERIOD_S = 0.5
@@ -194,8 +193,7 @@ class Companion:
         snap = self.vehicle.snapshot()
         ours = self.mission is not None and self.mission.outcome not in FINAL_OUTCOMES
         if ours and snap.armed and snap.main_mode == MAIN_OFFBOARD and snap.landed_state != LANDED_STATE_ON_GROUND:
-            self.vehicle.submit_command(mavlink.MAV_CMD_DO_SET_MODE,
-                                        (1.0, float(MAIN_AUTO), float(SUB_AUTO_LOITER)))
+            self.vehicle.submit_command(*HOLD_COMMAND)
             self.log.write({"t": self.clock.now(), "event": "shutdown", "action": "AUTO.LOITER requested"})
         self.streamer.stop()
         self.feed.stop()

@@ -14,9 +14,9 @@ from air.mission_types import CommandKind, State, VehicleSnapshot
 from air.parameters import AIR_COMPONENT_ID
 from panodock.dialect import mavlink
 from panodock.px4 import (LANDED_STATE_IN_AIR, LANDED_STATE_LANDING, LANDED_STATE_ON_GROUND, LANDED_STATE_TAKEOFF,
-                          LANDED_STATE_UNDEFINED, MAIN_OFFBOARD)
+                          LANDED_STATE_UNDEFINED, MAIN_AUTO, MAIN_OFFBOARD, SUB_AUTO_LOITER)
 
-__all__ = ["AIR_COMPONENT_ID", "FINAL_OUTCOMES", "MAV_COMMANDS", "CommandResult", "command_long_params",
+__all__ = ["AIR_COMPONENT_ID", "FINAL_OUTCOMES", "HOLD_COMMAND", "MAV_COMMANDS", "CommandResult", "command_long_params",
            "command_result", "mission_state_code", "vehicle_snapshot"]
 
 COMMAND_PARAMS = 7  # COMMAND_LONG param1..param7
@@ -28,6 +28,9 @@ MAV_COMMANDS: dict[CommandKind, tuple[int, tuple[float, ...]]] = {
     CommandKind.LAND_HERE: (mavlink.MAV_CMD_NAV_LAND, ()),
 }
 """The COMMAND_LONG (command, leading params) for each command the FSM can ask for."""
+
+HOLD_COMMAND = (mavlink.MAV_CMD_DO_SET_MODE, (1.0, float(MAIN_AUTO), float(SUB_AUTO_LOITER)))
+"""AUTO.LOITER (Hold): what the companion asks for when it stops while flying the vehicle."""
 
 FINAL_OUTCOMES = ("landed", "pilot", "aborted")
 """Mission outcomes after which the air unit stops flying (``holding`` is not one)."""
