@@ -38,6 +38,7 @@ from panodock.harness.sim.pad_world import PadWorld
 from panodock.harness.sim.result import SimResult, Track
 from panodock.harness.sim.safety import SafetyMonitor, SafetyRules
 from panodock.harness.sim.scenario import Scenario
+from panodock.px4 import LANDED_STATE_ON_GROUND
 from panodock.signing import SigningConfig
 
 SAMPLE_PERIOD_S = 0.1
