@@ -31,10 +31,6 @@ _IGNORE_POS, _IGNORE_VEL, _IGNORE_ACC = 0x7, 0x38, 0x1C0
 _IGNORE_YAW, _IGNORE_YAW_RATE = 0x400, 0x800
 
 
-class VehicleError(RuntimeError):
-    """The vehicle did not answer, or refused, in a way the companion cannot work around."""
-
-
 @dataclass(frozen=True)
 class CommandResult:
     command: int
