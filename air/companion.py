@@ -14,7 +14,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from air import landing_optimizer  # noqa: F401  (SciPy loads at start-up, not at the first solve in flight)
-from air.mission_types import CommandKind, Decision, MissionConfig
+from air.mission_config import MissionConfig
+from air.mission_types import CommandKind, Decision
 from air.pad_feed import PadFeed
 from air.parameters import AIR_PARAMS
 from air.preflight import PX4_PARAMS, configuration_problems
@@ -37,26 +38,6 @@ MAV_COMMANDS = {
     CommandKind.DISARM: (mavlink.MAV_CMD_COMPONENT_ARM_DISARM, (0.0,)),
     CommandKind.LAND_HERE: (mavlink.MAV_CMD_NAV_LAND, ()),
 }
-
-
-class ConfigurationError(RuntimeError):
-    """The air unit refuses to start: the reasons are in the message, one per line."""
-
-
-def mission_config(values: dict[str, float | int], *, pad_position: tuple[float, float, float] | None,
-                   waypoints: tuple[tuple[float, float, float], ...] = ()) -> MissionConfig:
-    """The FSM's configuration from the air unit's parameter values."""
-    return MissionConfig(
-        r_scan=values["PDA_R_SCAN"], r_search=values["PDA_R_SEARCH"], r_danger=values["PDA_R_DANGER"],
-        danger_margin=values["PDA_R_MARGIN"],
-        alpha=values["PDA_ALPHA"], hover_timeout_s=values["PDA_HOVER_TMO"],
-        clear_dwell_s=values["PDA_CLEAR_DWELL"], takeoff_alt=values["PDA_TKO_ALT"],
-        prelanding_alt=values["PDA_PRELAND_ALT"], retreat_alt=values["PDA_RETREAT_ALT"],
-        retreat_offset=(values["PDA_RETREAT_N"], values["PDA_RETREAT_E"]),
-        waypoint_radius=values["PDA_WP_RADIUS"], waypoints=waypoints, pad_position=pad_position,
-        battery_low_fraction=values["PDA_BAT_LOW"], unknown_lowbat_action=int(values["PDA_UNK_LOWBAT"]),
-        descent_speed=values["PDA_DESC_SPEED"], offboard_retries=int(values["PDA_OFFB_RETRY"]),
-        offboard_backoff_s=values["PDA_OFFB_BACKOFF"], command_timeout_s=values["PDA_CMD_TMO"])
 
 
 @dataclass
@@ -121,7 +102,7 @@ class Companion:
         return None
 
     def _make_mission(self, pad_position):
-        config = mission_config(self.values, pad_position=pad_position, waypoints=self.waypoints)
+        config = MissionConfig.from_params(self.values, pad_position=pad_position, waypoints=self.waypoints)
         if self._mission_factory is not None:
             return self._mission_factory(config)
         from air.mission import Mission

@@ -7,6 +7,8 @@ timeouts and back-off (pure; no I/O, no clock of its own).
   outstanding are ignored.
 * A failed command may be asked again after ``backoff_s * 2**(n-1)`` (n: failed attempts so far),
   at most ``max_attempts`` times in all.
+* The requests asked since :meth:`CommandBook.begin_step` are the step's commands
+  (:attr:`CommandBook.asked`), in the order asked.
 """
 
 from __future__ import annotations
@@ -56,6 +58,15 @@ class CommandBook:
         self._note = note
         self._slots: dict[CommandKind, CommandSlot] = {}
         self._reports: list[tuple[CommandKind, bool, float, str]] = []
+        self._asked: list[CommandRequest] = []
+
+    @property
+    def asked(self) -> tuple[CommandRequest, ...]:
+        """The requests asked since :meth:`begin_step`."""
+        return tuple(self._asked)
+
+    def begin_step(self) -> None:
+        self._asked = []
 
     def slot(self, kind: CommandKind) -> CommandSlot:
         if kind not in self._slots:
@@ -70,7 +81,9 @@ class CommandBook:
         slot = self.slot(kind)
         slot.attempts += 1
         slot.sent_at = t
-        return CommandRequest(kind, f"{reason} (attempt {slot.attempts} of {slot.max_attempts})")
+        request = CommandRequest(kind, f"{reason} (attempt {slot.attempts} of {slot.max_attempts})")
+        self._asked.append(request)
+        return request
 
     def report(self, kind: CommandKind, accepted: bool, t: float, detail: str) -> None:
         self._reports.append((kind, accepted, t, detail))

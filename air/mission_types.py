@@ -20,56 +20,16 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
+from air.value_checks import integer as _integer
+from air.value_checks import non_negative as _non_negative
+from air.value_checks import optional_vector as _optional_vector
+from air.value_checks import set_field as _set
 from panodock.checks import finite as _finite
 
-from panodock.px4 import LANDED_STATE_IN_AIR as LANDED_IN_AIR  # noqa: E402,F401
-from panodock.px4 import LANDED_STATE_LANDING as LANDED_LANDING  # noqa: E402,F401
-from panodock.px4 import LANDED_STATE_ON_GROUND as LANDED_ON_GROUND  # noqa: E402,F401
-from panodock.px4 import LANDED_STATE_TAKEOFF as LANDED_TAKEOFF  # noqa: E402,F401
-from panodock.px4 import LANDED_STATE_UNDEFINED as LANDED_UNDEFINED  # noqa: E402,F401
-from panodock.px4 import MAIN_AUTO as MAIN_MODE_AUTO  # noqa: E402,F401
-from panodock.px4 import MAIN_OFFBOARD as MAIN_MODE_OFFBOARD  # noqa: E402,F401
-from panodock.px4 import SUB_AUTO_LAND as SUB_MODE_AUTO_LAND  # noqa: E402,F401
-
-
-def _vector(value: Any, size: int, what: str) -> tuple[float, ...]:
-    if isinstance(value, (str, bytes)):
-        raise ValueError(f"{what} must be {size} numbers, got {value!r}")
-    try:
-        items = tuple(value)
-    except TypeError:
-        raise ValueError(f"{what} must be {size} numbers, got {value!r}") from None
-    if len(items) != size:
-        raise ValueError(f"{what} must have {size} components, got {len(items)}")
-    return tuple(_finite(v, f"{what}[{i}]") for i, v in enumerate(items))
-
-
-def _optional_vector(value: Any, size: int, what: str) -> tuple[float, ...] | None:
-    return None if value is None else _vector(value, size, what)
-
-
-def _integer(value: Any, what: str) -> int:
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise ValueError(f"{what} must be an integer, got {value!r}")
-    return value
-
-
-def _positive(value: Any, what: str) -> float:
-    number = _finite(value, what)
-    if number <= 0.0:
-        raise ValueError(f"{what} must be > 0, got {number}")
-    return number
-
-
-def _non_negative(value: Any, what: str) -> float:
-    number = _finite(value, what)
-    if number < 0.0:
-        raise ValueError(f"{what} must be >= 0, got {number}")
-    return number
-
-
-def _set(obj: object, name: str, value: Any) -> None:
-    object.__setattr__(obj, name, value)
+Point3 = tuple[float, float, float]
+"""A local NED point (metres)."""
+Point2 = tuple[float, float]
+"""A north/east point (metres)."""
 
 
 @dataclass(frozen=True)
@@ -152,81 +112,6 @@ class FeedSnapshot:
             _set(self, "age_s", _non_negative(self.age_s, "FeedSnapshot.age_s"))
         if self.frame_seq is not None:
             _integer(self.frame_seq, "FeedSnapshot.frame_seq")
-
-
-@dataclass(frozen=True)
-class MissionConfig:
-    """Mission parameters (metres, seconds, fractions), from the air unit's parameters.
-
-    Heights (``takeoff_alt``, ``prelanding_alt``, ``retreat_alt``) are metres above the pad.
-    ``waypoints`` are N/E/D offsets from the pad (D negative = up). ``pad_position`` is the pad's
-    local NED; None means the take-off point (the vehicle takes off from the pad).
-    ``below_ground_m``: how far below the ground the final descent setpoint goes, so PX4's land
-    detector fires. ``replan_interval_s``: the least time between two landing-spot solves.
-    ``danger_threshold``: the paper variant's danger-message count (300 = 15 s at 20 Hz).
-    ``danger_margin``: extra metres kept from perceived people when choosing a spot (perception
-    noise); the descent re-plans when someone comes within ``r_danger`` + half of it.
-    """
-
-    r_scan: float = 3.0
-    r_search: float = 1.0
-    r_danger: float = 0.5
-    alpha: float = 1.0
-    hover_timeout_s: float = 15.0
-    clear_dwell_s: float = 1.0
-    takeoff_alt: float = 2.5
-    prelanding_alt: float = 1.0
-    retreat_alt: float = 2.5
-    retreat_offset: tuple[float, float] = (0.0, 0.0)
-    waypoint_radius: float = 0.2
-    waypoints: tuple[tuple[float, float, float], ...] = ()
-    pad_position: tuple[float, float, float] | None = None
-    battery_low_fraction: float = 0.2
-    unknown_lowbat_action: int = 0
-    descent_speed: float = 0.5
-    offboard_retries: int = 5
-    offboard_backoff_s: float = 1.0
-    stream_warmup_s: float = 1.2
-    command_timeout_s: float = 1.5
-    below_ground_m: float = 0.5
-    replan_interval_s: float = 1.0
-    danger_threshold: int = 300
-    danger_margin: float = 0.3
-
-    def __post_init__(self) -> None:
-        for name in ("r_scan", "r_search", "hover_timeout_s", "takeoff_alt", "prelanding_alt", "retreat_alt",
-                     "waypoint_radius", "descent_speed", "offboard_backoff_s", "command_timeout_s",
-                     "below_ground_m", "replan_interval_s"):
-            _set(self, name, _positive(getattr(self, name), f"MissionConfig.{name}"))
-        for name in ("r_danger", "alpha", "clear_dwell_s", "stream_warmup_s"):
-            _set(self, name, _non_negative(getattr(self, name), f"MissionConfig.{name}"))
-        if self.r_search > self.r_scan:
-            raise ValueError(
-                f"MissionConfig.r_search ({self.r_search} m) must not exceed r_scan ({self.r_scan} m): "
-                "the pad sees no further than the scan zone"
-            )
-        _set(self, "retreat_offset", _vector(self.retreat_offset, 2, "MissionConfig.retreat_offset"))
-        try:
-            raw_waypoints = tuple(self.waypoints)
-        except TypeError:
-            raise ValueError(
-                f"MissionConfig.waypoints must be a sequence of N/E/D triples, got {self.waypoints!r}") from None
-        waypoints = tuple(_vector(w, 3, f"MissionConfig.waypoints[{i}]") for i, w in enumerate(raw_waypoints))
-        _set(self, "waypoints", waypoints)
-        _set(self, "pad_position", _optional_vector(self.pad_position, 3, "MissionConfig.pad_position"))
-        fraction = _finite(self.battery_low_fraction, "MissionConfig.battery_low_fraction")
-        if not 0.0 <= fraction <= 1.0:
-            raise ValueError(f"MissionConfig.battery_low_fraction must be 0..1, got {fraction}")
-        _set(self, "battery_low_fraction", fraction)
-        if _integer(self.unknown_lowbat_action, "MissionConfig.unknown_lowbat_action") not in (0, 1):
-            raise ValueError(
-                f"MissionConfig.unknown_lowbat_action must be 0 (keep holding) or 1 (land on the pad), "
-                f"got {self.unknown_lowbat_action}"
-            )
-        if _integer(self.offboard_retries, "MissionConfig.offboard_retries") < 0:
-            raise ValueError(f"MissionConfig.offboard_retries must be >= 0, got {self.offboard_retries}")
-        if _integer(self.danger_threshold, "MissionConfig.danger_threshold") < 1:
-            raise ValueError(f"MissionConfig.danger_threshold must be >= 1, got {self.danger_threshold}")
 
 
 @dataclass(frozen=True)

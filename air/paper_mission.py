@@ -1,15 +1,15 @@
 """The paper's Algorithm 1 ("Safe landing algorithm") as written, for comparison with ``Mission``.
 
 Same interface as :class:`air.mission.Mission`. INIT (stream, OFFBOARD, arm), TAKEOFF, MISSION,
-the land command, touchdown, pilot takeover and PX4 link loss are the shared plumbing of
-:mod:`air.mission_base`; what differs is the algorithm's own part:
+the land command, touchdown, pilot takeover and PX4 link loss are the same flight part
+(:mod:`air.flight`); what differs is the algorithm's own part:
 
 * ``bbox_callback`` runs once per NEW pad frame (a ``frame_seq`` not seen just before): when a
   person is within ``r_s`` (``r_scan``) of the camera, ``EMERGENCY`` is set and ``danger_counter``
   grows by one (once per message: the loop breaks). When ``danger_counter >= danger_threshold``
   and not yet ``EMERGENCY_LANDING``: the persons within ``r_s`` in that message go to the
-  optimizer (called once, ``paper_single_start``), the pre-landing position is shifted by the
-  result, and ``EMERGENCY_LANDING`` is set. Neither flag, nor the counter, is ever reset.
+  optimizer (called once; ``paper_single_start`` unless another solver is passed in), the
+  pre-landing position is shifted by the result, and ``EMERGENCY_LANDING`` is set. Neither flag, nor the counter, is ever reset.
 * The main loop: PRELANDING streams ``retreat_pos`` while ``EMERGENCY and not EMERGENCY_LANDING``
   ("hover and wait"), else ``prelanding_pos``; LANDING streams nothing and sends the land command.
 
@@ -26,7 +26,7 @@ What the text leaves open, and what this module does
 4. Leaving PRELANDING is not in the algorithm: LANDING starts when the streamed ``prelanding_pos``
    is reached (within ``waypoint_radius``) and the retreat branch is not active, i.e. with no
    EMERGENCY, or with EMERGENCY_LANDING at the shifted point. TAKEOFF -> MISSION -> PRELANDING
-   (reached / waypoints done) is the shared plumbing.
+   (reached / waypoints done) is the flight part's.
 5. ``retreat_pos`` is not defined: Xc + ``retreat_offset`` at ``retreat_alt`` (the authors' code
    hovers 2.5 m above the pad). The retreat branch has no exit other than the counter: if the person
    leaves before ``danger_threshold`` messages, the vehicle hovers there for good.
@@ -47,17 +47,30 @@ What the text leaves open, and what this module does
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
-from air.mission_base import MissionBase, Point2, Point3, Solver, r3, r3p
-from air.mission_types import FeedSnapshot, MissionConfig, Setpoint, State, VehicleSnapshot
+from air.flight import Flight, StatePlan
+from air.landing_optimizer import LandingSolution, paper_single_start
+from air.landing_spot import LandingSpots, Solver
+from air.mission_config import MissionConfig
+from air.mission_log import r3, r3p
+from air.mission_types import (
+    CommandKind,
+    Decision,
+    Event,
+    FeedSnapshot,
+    Point2,
+    Point3,
+    Setpoint,
+    State,
+    VehicleSnapshot,
+)
+from air.pad_geometry import nearest_first
 
 __all__ = ["PaperMission"]
 
 _PRELANDING_STATES = (State.PRELANDING, State.RETREAT, State.HOVER, State.EMERGENCY_LANDING)
 
 
-class PaperMission(MissionBase):
+class PaperMission:
     """Algorithm 1 of the paper as written (see the module docstring).
 
     Parameters
@@ -68,10 +81,12 @@ class PaperMission(MissionBase):
         ``LandingProblem -> LandingSolution``; default ``air.landing_optimizer.paper_single_start``.
     """
 
-    default_solver_name = "paper_single_start"
-
     def __init__(self, config: MissionConfig, *, solver: Solver | None = None) -> None:
-        super().__init__(config, solver=solver)
+        self._flight = Flight(config, battery_cuts_transit=False)
+        self._log = self._flight.log
+        self._geometry = self._flight.geometry
+        self._spots = LandingSpots(config, self._log, self._geometry,
+                                   paper_single_start if solver is None else solver)
         self._emergency = False
         self._emergency_landing = False
         self._danger_counter = 0
@@ -79,7 +94,58 @@ class PaperMission(MissionBase):
         self._seq_seen = False
         self._last_seq: int | None = None
         self._offset: Point2 = (0.0, 0.0)
+        self._target_spot: Point2 | None = None
+        self._plan = StatePlan(
+            logic=dict.fromkeys(_PRELANDING_STATES, self._logic_prelanding),
+            aim={State.RETREAT: lambda v: Setpoint(self._geometry.retreat_point()),
+                 State.HOVER: lambda v: Setpoint(self._geometry.retreat_point()),
+                 State.PRELANDING: lambda v: Setpoint(self.landing_point()),
+                 State.EMERGENCY_LANDING: lambda v: Setpoint(self.landing_point())},
+            observe=self._bbox_callback,
+        )
 
+    # ----------------------------------------------------------------------------- the surface
+    @property
+    def config(self) -> MissionConfig:
+        return self._flight.config
+
+    @property
+    def state(self) -> State:
+        return self._log.state
+
+    @property
+    def events(self) -> tuple[Event, ...]:
+        return self._log.events
+
+    @property
+    def outcome(self) -> str | None:
+        """"landed", "holding", "pilot", "aborted", or None while the mission goes on."""
+        return self._log.outcome(holding=False)
+
+    @property
+    def centre(self) -> Point3 | None:
+        """Xc: the pad / camera position in local NED (None until INIT knows it)."""
+        return self._geometry.centre
+
+    @property
+    def target_spot(self) -> Point2 | None:
+        """The optimizer's spot (north, east), or None."""
+        return self._target_spot
+
+    @property
+    def landing_solution(self) -> LandingSolution | None:
+        """The optimizer's solution, or None before it was called."""
+        return self._spots.solution
+
+    def command_result(self, kind: CommandKind, accepted: bool, t: float, detail: str = "") -> None:
+        """Report a COMMAND_ACK (or a timeout as ``accepted=False``); it counts at the next step."""
+        self._flight.command_result(kind, accepted, t, detail)
+
+    def step(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> Decision:
+        """Advance to ``vehicle.t`` and say what to stream and send now."""
+        return self._flight.step(vehicle, feed, self._plan)
+
+    # ------------------------------------------------------------------------ the algorithm's own
     @property
     def emergency(self) -> bool:
         """The algorithm's EMERGENCY flag (never cleared)."""
@@ -102,28 +168,12 @@ class PaperMission(MissionBase):
 
     def landing_point(self) -> Point3:
         """``prelanding_pos``: above the pad, shifted by ``X_o`` once EMERGENCY_LANDING is set."""
-        base = self.prelanding_point()
+        base = self._geometry.prelanding_point()
         return (base[0] + self._offset[0], base[1] + self._offset[1], base[2])
 
-    # ------------------------------------------------------------------------------- tables
-    def _logic_for(self, state: State) -> Callable[[VehicleSnapshot, FeedSnapshot], None]:
-        if state in _PRELANDING_STATES:
-            return self._logic_prelanding
-        return super()._logic_for(state)
-
-    def _aim_for(self, state: State) -> Callable[[VehicleSnapshot], Setpoint | None]:
-        if state in (State.RETREAT, State.HOVER):
-            return lambda v: Setpoint(self.retreat_point())
-        if state in (State.PRELANDING, State.EMERGENCY_LANDING):
-            return lambda v: Setpoint(self.landing_point())
-        return super()._aim_for(state)
-
-    def _transit_battery_low(self, vehicle: VehicleSnapshot) -> bool:
-        return False
-
     # ------------------------------------------------------------------------- bbox_callback
-    def _observe_feed(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
-        centre = self._centre
+    def _bbox_callback(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
+        centre = self._geometry.centre
         if centre is None or not feed.known:
             return
         seq = feed.frame_seq
@@ -131,20 +181,20 @@ class PaperMission(MissionBase):
             return
         self._seq_seen, self._last_seq = seq is not None, seq
         self._messages += 1
-        r_s = self._config.r_scan
-        inside = [(d, p) for d, p in self._distances(feed.persons, centre) if d <= r_s]
+        r_s = self.config.r_scan
+        inside = [(d, p) for d, p in nearest_first(feed.persons, centre) if d <= r_s]
         if inside:
             if not self._emergency:
-                self._note(f"person at {inside[0][0]:.2f} m within r_s {r_s:g} m: EMERGENCY set (never cleared)",
-                           "emergency_set", {"distance_m": r3(inside[0][0]), "frame_seq": seq})
+                self._log.note(f"person at {inside[0][0]:.2f} m within r_s {r_s:g} m: EMERGENCY set (never "
+                               "cleared)", "emergency_set", {"distance_m": r3(inside[0][0]), "frame_seq": seq})
             self._emergency = True
             self._danger_counter += 1
-        if self._danger_counter >= self._config.danger_threshold and not self._emergency_landing:
+        if self._danger_counter >= self.config.danger_threshold and not self._emergency_landing:
             self._call_optimizer(tuple((p.north, p.east) for _, p in inside), seq)
 
     def _call_optimizer(self, persons: tuple[Point2, ...], seq: int | None) -> None:
-        centre = self._require_centre()
-        solution = self._solve(persons)
+        centre = self._geometry.require_centre()
+        solution = self._spots.solve(persons)
         data = {"persons": len(persons), "danger_counter": self._danger_counter, "frame_seq": seq,
                 "feasible": solution.feasible, "reason": solution.reason}
         if solution.spot is not None:
@@ -154,32 +204,33 @@ class PaperMission(MissionBase):
         else:
             text = f"no spot ({solution.reason}): pre-landing point left above the pad"
         self._emergency_landing = True
-        self._note(f"danger counter reached {self._config.danger_threshold}: optimizer called once, {text}; "
-                   "EMERGENCY_LANDING set", "emergency_landing_set",
-                   {**data, "spot": r3p(self._target_spot), "offset": r3p(self._offset)})
+        self._log.note(f"danger counter reached {self.config.danger_threshold}: optimizer called once, {text}; "
+                       "EMERGENCY_LANDING set", "emergency_landing_set",
+                       {**data, "spot": r3p(self._target_spot), "offset": r3p(self._offset)})
 
     # ------------------------------------------------------------------ PRELANDING branches
     def _logic_prelanding(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
-        threshold = self._config.danger_threshold
+        threshold = self.config.danger_threshold
         counts = {"danger_counter": self._danger_counter, "danger_threshold": threshold}
         if self._emergency and not self._emergency_landing:
-            if self.state is State.RETREAT and self._reached(vehicle, self.retreat_point()):
-                self._go(State.HOVER, f"at the retreat point: hovering until the danger counter reaches {threshold} "
-                         f"(now {self._danger_counter})", "retreat_reached", counts)
+            if self.state is State.RETREAT and self._geometry.reached(vehicle, self._geometry.retreat_point()):
+                self._log.go(State.HOVER, "at the retreat point: hovering until the danger counter reaches "
+                             f"{threshold} (now {self._danger_counter})", "retreat_reached", counts)
             elif self.state is State.PRELANDING:
-                self._go(State.RETREAT, "EMERGENCY is set: to the retreat point to hover and wait", "emergency_retreat",
-                         {**counts, "retreat_point": r3p(self.retreat_point())})
+                self._log.go(State.RETREAT, "EMERGENCY is set: to the retreat point to hover and wait",
+                             "emergency_retreat", {**counts, "retreat_point": r3p(self._geometry.retreat_point())})
             return
         point = self.landing_point()
         if self._emergency_landing and self.state is not State.EMERGENCY_LANDING:
-            self._go(State.EMERGENCY_LANDING, f"EMERGENCY_LANDING is set: flying to the shifted pre-landing point "
-                     f"({point[0]:.2f}, {point[1]:.2f})", "emergency_landing", {**counts, "landing_point": r3p(point)})
+            self._log.go(State.EMERGENCY_LANDING, "EMERGENCY_LANDING is set: flying to the shifted pre-landing "
+                         f"point ({point[0]:.2f}, {point[1]:.2f})", "emergency_landing",
+                         {**counts, "landing_point": r3p(point)})
             return
-        if self._reached(vehicle, point):
+        if self._geometry.reached(vehicle, point):
             if self._emergency_landing:
                 text = "shifted pre-landing point reached"
             else:
                 text = "pre-landing point reached with no EMERGENCY"
-            self._go(State.LANDING, f"{text}: land command", "prelanding_reached",
-                     {**counts, "landing_point": r3p(point)})
-            self._start_px4_land(vehicle, stream_until_accepted=False)
+            self._log.go(State.LANDING, f"{text}: land command", "prelanding_reached",
+                         {**counts, "landing_point": r3p(point)})
+            self._flight.land_with_px4(vehicle, stream_until_accepted=False)

@@ -1,6 +1,9 @@
-"""The air unit's parameters (prefix ``PDA_``): the one table every other form derives from."""
+"""The air unit's parameters (prefix ``PDA_``): the one table every other form derives from, and the
+rules between them."""
 
 from __future__ import annotations
+
+from collections.abc import Callable, Mapping
 
 from panodock.params import ParamSpec as P
 from panodock.params import ParamTable
@@ -54,3 +57,53 @@ AIR_PARAMS = ParamTable("air", "PDA_", [
     P("PDA_CMD_TMO", "float", 1.5, 0.2, 10.0, "s", "Time to wait for a COMMAND_ACK."),
     P("PDA_SYSID", "int32", 1, 1, 255, "", "MAVLink system id of the vehicle (same as PX4's MAV_SYS_ID)."),
 ])
+
+
+# Rules that tie parameters together; a rule whose parameters are not all given is not checked.
+def _search_within_scan(v: Mapping[str, float | int]) -> str | None:
+    if v["PDA_R_SEARCH"] <= v["PDA_R_SCAN"]:
+        return None
+    return (f"PDA_R_SEARCH {v['PDA_R_SEARCH']:g} m exceeds PDA_R_SCAN {v['PDA_R_SCAN']:g} m: the landing spot "
+            "could lie where the camera cannot vouch for people (r_l <= r_s)")
+
+
+def _danger_within_scan(v: Mapping[str, float | int]) -> str | None:
+    if v["PDA_R_DANGER"] < v["PDA_R_SCAN"]:
+        return None
+    return f"PDA_R_DANGER {v['PDA_R_DANGER']:g} m must be below PDA_R_SCAN {v['PDA_R_SCAN']:g} m"
+
+
+def _prelanding_below_retreat(v: Mapping[str, float | int]) -> str | None:
+    if v["PDA_PRELAND_ALT"] <= v["PDA_RETREAT_ALT"]:
+        return None
+    return (f"PDA_PRELAND_ALT {v['PDA_PRELAND_ALT']:g} m is above PDA_RETREAT_ALT {v['PDA_RETREAT_ALT']:g} m: "
+            "retreating would descend")
+
+
+def _feed_timeout_below_hover_timeout(v: Mapping[str, float | int]) -> str | None:
+    return None if v["PDA_FEED_TMO"] < v["PDA_HOVER_TMO"] else "PDA_FEED_TMO must be shorter than PDA_HOVER_TMO"
+
+
+CROSS_PARAMETER_RULES: tuple[tuple[tuple[str, ...], Callable[[Mapping[str, float | int]], str | None]], ...] = (
+    (("PDA_R_SEARCH", "PDA_R_SCAN"), _search_within_scan),
+    (("PDA_R_DANGER", "PDA_R_SCAN"), _danger_within_scan),
+    (("PDA_PRELAND_ALT", "PDA_RETREAT_ALT"), _prelanding_below_retreat),
+    (("PDA_FEED_TMO", "PDA_HOVER_TMO"), _feed_timeout_below_hover_timeout),
+)
+"""(the parameters a rule reads, the rule: its problem in one sentence naming them, or None)."""
+
+
+def cross_parameter_problems(values: Mapping[str, float | int]) -> list[str]:
+    """Every rule between air-unit parameters that ``values`` break, one sentence each (pure).
+
+    Each ranged value can be fine alone and the set still unable to fly (e.g. a search radius beyond
+    the scan radius). Rules whose parameters are not all in ``values`` are skipped, so a partial set
+    (one parameter being set, a mission configuration) is checked for what it holds.
+    """
+    problems = []
+    for names, rule in CROSS_PARAMETER_RULES:
+        if all(name in values for name in names):
+            problem = rule(values)
+            if problem is not None:
+                problems.append(problem)
+    return problems

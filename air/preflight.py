@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
+from air.parameters import cross_parameter_problems
+
 # The PX4 parameters the air unit depends on, and what it assumes when PX4 does not answer.
 PX4_PARAMS = ("COM_OF_LOSS_T", "COM_OBL_RC_ACT", "MPC_LAND_SPEED", "MIS_TAKEOFF_ALT",
               "BAT_LOW_THR", "BAT_CRIT_THR", "COM_DISARM_LAND")
@@ -11,18 +13,7 @@ PX4_PARAMS = ("COM_OF_LOSS_T", "COM_OBL_RC_ACT", "MPC_LAND_SPEED", "MIS_TAKEOFF_
 
 def configuration_problems(air: Mapping[str, float | int], px4: Mapping[str, float | int]) -> list[str]:
     """Every reason the configuration cannot fly safely; empty when it can."""
-    problems = []
-    r_scan, r_search, r_danger = air["PDA_R_SCAN"], air["PDA_R_SEARCH"], air["PDA_R_DANGER"]
-    if r_search > r_scan:
-        problems.append(f"PDA_R_SEARCH {r_search:g} m exceeds PDA_R_SCAN {r_scan:g} m: the landing spot "
-                        "could lie where the camera cannot vouch for people (r_l <= r_s)")
-    if r_danger >= r_scan:
-        problems.append(f"PDA_R_DANGER {r_danger:g} m must be below PDA_R_SCAN {r_scan:g} m")
-    if air["PDA_PRELAND_ALT"] > air["PDA_RETREAT_ALT"]:
-        problems.append(f"PDA_PRELAND_ALT {air['PDA_PRELAND_ALT']:g} m is above PDA_RETREAT_ALT "
-                        f"{air['PDA_RETREAT_ALT']:g} m: retreating would descend")
-    if air["PDA_FEED_TMO"] >= air["PDA_HOVER_TMO"]:
-        problems.append("PDA_FEED_TMO must be shorter than PDA_HOVER_TMO")
+    problems = cross_parameter_problems(air)
     loss_t = px4.get("COM_OF_LOSS_T")
     if loss_t is None:
         problems.append("PX4 did not report COM_OF_LOSS_T: cannot check the setpoint rate against it")

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from air.companion import mission_config
+from air.mission_config import MissionConfig
 from air.parameters import AIR_PARAMS
 from air.preflight import configuration_problems
 from air.waypoints import WaypointError, load_waypoints
@@ -31,7 +31,7 @@ def test_search_radius_beyond_scan_radius_is_refused():
 
 
 def test_mission_config_maps_every_parameter():
-    config = mission_config(AIR_PARAMS.defaults() | {"PDA_ALPHA": 2.0}, pad_position=(1.0, 2.0, 0.0))
+    config = MissionConfig.from_params(AIR_PARAMS.defaults() | {"PDA_ALPHA": 2.0}, pad_position=(1.0, 2.0, 0.0))
     assert (config.alpha, config.r_scan, config.hover_timeout_s, config.pad_position) == (2.0, 3.0, 15.0, (1.0, 2.0, 0.0))
 
 

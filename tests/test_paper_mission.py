@@ -8,9 +8,9 @@ import pytest
 
 from air.landing_optimizer import LandingProblem
 from air.mission import Mission
-from air.mission_types import CommandRequest, Decision, FeedSnapshot, MissionConfig, Person, Setpoint, State
+from air.mission_types import CommandRequest, Decision, FeedSnapshot, Person, Setpoint, State
 from air.paper_mission import PaperMission
-from tests.test_mission import (
+from tests.mission_rig import (
     DISARM,
     LAND,
     PRELAND,
@@ -19,6 +19,7 @@ from tests.test_mission import (
     FakeSolver,
     Rig,
     causes,
+    config,
     kinds,
     launch,
     nope,
@@ -29,7 +30,7 @@ from tests.test_mission import (
 
 
 def test_clear_prelanding_lands_at_once_with_the_land_command() -> None:
-    m = PaperMission(MissionConfig())
+    m = PaperMission(config())
     rig = to_prelanding(m)
     d = rig.step(2.25, people(seq=1))
     assert m.state is State.LANDING and d.setpoint is None
@@ -46,7 +47,7 @@ def test_clear_prelanding_lands_at_once_with_the_land_command() -> None:
 
 
 def test_unknown_feed_counts_as_nobody() -> None:
-    m = PaperMission(MissionConfig())
+    m = PaperMission(config())
     rig = to_prelanding(m)
     before = m.messages
     rig.step(2.25, FeedSnapshot(False, "unsigned", (Person(0.25, 0.0),), frame_seq=5))
@@ -54,7 +55,7 @@ def test_unknown_feed_counts_as_nobody() -> None:
 
 
 def test_danger_counter_counts_each_new_frame_once_from_the_start() -> None:
-    m = PaperMission(MissionConfig())
+    m = PaperMission(config())
     rig = Rig(m)
     rig.step(0.0, people((1.0, 0.0), seq=7), connected=False)  # no camera position yet: dropped
     assert m.messages == 0
@@ -75,7 +76,7 @@ def test_danger_counter_counts_each_new_frame_once_from_the_start() -> None:
 
 
 def test_emergency_seen_during_takeoff_sends_it_to_hover_for_good() -> None:
-    m = PaperMission(MissionConfig())
+    m = PaperMission(config())
     rig = launch(m)
     d = rig.step(1.75, people((1.0, 0.0), seq=1))
     assert m.state is State.TAKEOFF
@@ -96,7 +97,7 @@ def test_emergency_seen_during_takeoff_sends_it_to_hover_for_good() -> None:
 
 def test_threshold_calls_the_optimizer_once_and_nobody_is_watched_after() -> None:
     solver = FakeSolver(ok(-0.75, 0.5))
-    m = PaperMission(MissionConfig(danger_threshold=3), solver=solver)
+    m = PaperMission(config(danger_threshold=3), solver=solver)
     rig = to_prelanding(m)
     crowd = ((1.0, 0.0), (4.0, 0.0))
     rig.step(2.25, people(*crowd, seq=1))
@@ -119,7 +120,7 @@ def test_threshold_calls_the_optimizer_once_and_nobody_is_watched_after() -> Non
 
 
 def test_no_spot_from_the_optimizer_leaves_the_landing_point_above_the_pad() -> None:
-    m = PaperMission(MissionConfig(danger_threshold=1), solver=FakeSolver(nope("infeasible: paper single start ends "
+    m = PaperMission(config(danger_threshold=1), solver=FakeSolver(nope("infeasible: paper single start ends "
                                                                                "0.1 m outside a constraint")))
     rig = to_prelanding(m)
     d = rig.step(2.25, people((0.25, 0.0), seq=1))
@@ -134,7 +135,7 @@ def test_no_spot_from_the_optimizer_leaves_the_landing_point_above_the_pad() -> 
 
 def test_threshold_reached_during_the_mission_goes_straight_to_the_shifted_point() -> None:
     solver = FakeSolver(ok(0.0, -1.0))
-    m = PaperMission(MissionConfig(danger_threshold=2), solver=solver)
+    m = PaperMission(config(danger_threshold=2), solver=solver)
     rig = launch(m)
     rig.step(1.625, people((2.0, 0.0), seq=1))
     d = rig.step(1.75, people((2.0, 0.0), seq=2))
@@ -145,7 +146,7 @@ def test_threshold_reached_during_the_mission_goes_straight_to_the_shifted_point
 
 
 def test_battery_is_not_part_of_the_algorithm() -> None:
-    m = PaperMission(MissionConfig(waypoints=((5.0, 0.0, -3.0),)))
+    m = PaperMission(config(waypoints=((5.0, 0.0, -3.0),)))
     rig = launch(m)
     rig.step(2.0, pos=(0.0, 0.0, -2.5), landed=2)
     d = rig.step(2.5, battery=0.0625, low=True)
@@ -153,7 +154,7 @@ def test_battery_is_not_part_of_the_algorithm() -> None:
 
 
 def test_land_command_refused_is_retried_then_holds() -> None:
-    m = PaperMission(MissionConfig(offboard_retries=1))
+    m = PaperMission(config(offboard_retries=1))
     rig = to_prelanding(m)
     rig.step(2.25)
     m.command_result(LAND, False, 2.5, "denied")
@@ -166,7 +167,7 @@ def test_land_command_refused_is_retried_then_holds() -> None:
 
 
 def test_default_solver_is_the_papers_single_start() -> None:
-    m = PaperMission(MissionConfig(danger_threshold=1))
+    m = PaperMission(config(danger_threshold=1))
     rig = to_prelanding(m)
     rig.step(2.25, people((0.5, 0.0), seq=1))
     solution = m.landing_solution
@@ -180,7 +181,7 @@ def test_default_solver_is_the_papers_single_start() -> None:
 
 @pytest.mark.parametrize("cls", [Mission, PaperMission])
 def test_both_variants_share_init_and_takeover(cls: type) -> None:
-    m = cls(MissionConfig())
+    m = cls(config())
     rig = launch(m)
     assert [(e.state_from, e.state_to, e.cause) for e in m.events] == [
         ("INIT", "INIT", "stream_start"), ("INIT", "TAKEOFF", "armed")]

@@ -12,7 +12,8 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
-from air.companion import MAV_COMMANDS, mission_config
+from air.companion import MAV_COMMANDS
+from air.mission_config import MissionConfig
 from air.mission_types import VehicleSnapshot
 from air.pad_feed import PadStatus, judge_feed
 from air.parameters import AIR_PARAMS
@@ -43,7 +44,7 @@ def _quantized(persons: tuple[PadPerson, ...]) -> tuple[PadPerson, ...]:
 
 def run_lockstep(scenario: Scenario, *, seed: int, mission_factory: Callable, record: bool = False) -> SimResult:
     values = AIR_PARAMS.defaults() | scenario.params
-    config = mission_config(values, pad_position=PAD, waypoints=scenario.waypoints)
+    config = MissionConfig.from_params(values, pad_position=PAD, waypoints=scenario.waypoints)
     mission = mission_factory(config)
     model = Px4Model(seed=seed, physics_dt=PHYSICS_DT)
     model.set_battery(scenario.battery)

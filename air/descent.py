@@ -1,0 +1,143 @@
+"""The final descent (pure): an offboard ramp to below the ground, or PX4's own land mode; then the
+touchdown and the disarm.
+
+* The offboard descent ramps D from where the vehicle is down at ``descent_speed`` to
+  ``below_ground_m`` under the pad's ground level (flat ground is assumed for emergency spots), so
+  that PX4's land detector fires. After a PX4 link loss the ramp restarts from where the vehicle
+  is (it does not jump ahead by the time lost).
+* A PX4 landing (LAND_HERE at the current position) streams the position it started from until PX4
+  accepts the command, when asked to (a landing from an offboard hold), then nothing.
+* Touchdown is PX4's landed state "on ground": from then on DISARM is asked (PX4 also disarms by
+  itself), and the descent setpoint stays below the ground.
+* Ground contact before PX4's land detector says so (:meth:`Descent.in_ground_contact`): low,
+  commanded down for a while (``CONTACT_AFTER_S`` on the ramp's clock), and no longer moving down
+  (the ground stops it). The speed carries it: PX4's height estimate wanders by tens of
+  centimetres, so height alone would commit in the air.
+"""
+
+from __future__ import annotations
+
+from air.dwell import Dwell
+from air.mission_commands import CommandBook
+from air.mission_config import MissionConfig
+from air.mission_log import MissionLog, r3p
+from air.mission_types import CommandKind, Point2, Point3, Setpoint, VehicleSnapshot
+from air.pad_geometry import PadGeometry
+from panodock.px4 import LANDED_STATE_ON_GROUND, MAIN_AUTO, SUB_AUTO_LAND
+
+CONTACT_HEIGHT_M = 0.5
+CONTACT_SPEED_MPS = 0.1
+CONTACT_AFTER_S = 1.0
+
+
+class Descent:
+    """One landing's mechanics: where to, how (offboard ramp or PX4), and the touchdown."""
+
+    def __init__(self, config: MissionConfig, log: MissionLog, commands: CommandBook, geometry: PadGeometry) -> None:
+        self._config = config
+        self._log = log
+        self._commands = commands
+        self._geometry = geometry
+        self._target: Point2 | None = None
+        self._by_px4 = False
+        self._px4_streams = False
+        self._stream_point: Point3 | None = None
+        self._ramp = Dwell(CONTACT_AFTER_S)  # the ramp's clock; also "commanded down for a while"
+        self._ramp_from_d = 0.0
+        self._touchdown_at: float | None = None
+
+    @property
+    def target(self) -> Point2 | None:
+        """Where the descent goes (north, east)."""
+        return self._target
+
+    @property
+    def by_px4(self) -> bool:
+        """Whether the landing is PX4's land mode (rather than the offboard ramp)."""
+        return self._by_px4
+
+    @property
+    def happened(self) -> bool:
+        """Whether this flight has descended (an offboard ramp, or a PX4 landing now)."""
+        return self._ramp.running or self._by_px4
+
+    # ---------------------------------------------------------------------------------- starting
+    def start_offboard(self, target: Point2, vehicle: VehicleSnapshot) -> None:
+        assert vehicle.position is not None
+        self._target = target
+        self._by_px4 = False
+        self._ramp.start(self._log.t)
+        self._ramp_from_d = vehicle.position[2]
+        self._touchdown_at = None
+
+    def start_px4(self, vehicle: VehicleSnapshot, *, stream_until_accepted: bool) -> None:
+        assert vehicle.position is not None
+        self._target = (vehicle.position[0], vehicle.position[1])
+        self._by_px4 = True
+        self._px4_streams = stream_until_accepted
+        self._stream_point = vehicle.position
+        self._touchdown_at = None
+
+    def restart_ramp(self, vehicle: VehicleSnapshot) -> None:
+        """The ramp goes on from where the vehicle is now (after a PX4 link loss)."""
+        assert vehicle.position is not None
+        if self._ramp.running:
+            self._ramp.start(self._log.t)
+            self._ramp_from_d = vehicle.position[2]
+
+    # ----------------------------------------------------------------------------------- flying
+    def mode_is_ours(self, vehicle: VehicleSnapshot) -> bool:
+        """Whether a mode other than OFFBOARD during this landing is the landing's own doing."""
+        if self._touchdown_at is not None:
+            return True
+        if self._by_px4:
+            return vehicle.main_mode == MAIN_AUTO and vehicle.sub_mode == SUB_AUTO_LAND
+        return False
+
+    def touchdown(self, vehicle: VehicleSnapshot) -> bool:
+        """On the ground: disarm (PX4 also auto-disarms); True once touched down."""
+        if vehicle.landed_state != LANDED_STATE_ON_GROUND and self._touchdown_at is None:
+            return False
+        t = self._log.t
+        if self._touchdown_at is None:
+            self._touchdown_at = t
+            self._log.note("touchdown: PX4 reports on ground; disarming", "touchdown",
+                           {"position": r3p(vehicle.position), "target": r3p(self._target)})
+        if self._commands.slot(CommandKind.DISARM).due(t):
+            self._commands.ask(CommandKind.DISARM, "on the ground after landing", t)
+        return True
+
+    def ask_land_here(self) -> bool:
+        """Ask PX4's land mode when due; False when LAND_HERE has no tries left."""
+        slot = self._commands.slot(CommandKind.LAND_HERE)
+        if slot.exhausted:
+            return False
+        if slot.due(self._log.t):
+            self._commands.ask(CommandKind.LAND_HERE, "landing with PX4's land mode", self._log.t)
+        return True
+
+    def in_ground_contact(self, vehicle: VehicleSnapshot) -> bool:
+        """On the ground in all but name (see the module docstring)."""
+        assert vehicle.position is not None
+        if not self._ramp.enough(self._ramp.elapsed(self._log.t)):
+            return False
+        low = self._geometry.require_centre()[2] - vehicle.position[2] < CONTACT_HEIGHT_M
+        return low and vehicle.velocity is not None and vehicle.velocity[2] < CONTACT_SPEED_MPS
+
+    def aim(self) -> Setpoint | None:
+        """The descent's setpoint now."""
+        assert self._target is not None
+        north, east = self._target
+        if self._by_px4:
+            accepted = self._commands.slot(CommandKind.LAND_HERE).accepted_at is not None
+            if self._px4_streams and not accepted and self._touchdown_at is None:
+                return Setpoint(self._stream_point)
+            return None
+        floor = self._geometry.floor_d()
+        ramp_s = self._ramp.elapsed(self._log.t)
+        if self._touchdown_at is not None or ramp_s is None:
+            return Setpoint((north, east, floor))
+        depth = self._ramp_from_d + self._config.descent_speed * ramp_s
+        if depth >= floor:
+            return Setpoint((north, east, floor))
+        return Setpoint((north, east, depth), velocity=(0.0, 0.0, self._config.descent_speed))

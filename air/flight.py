@@ -1,0 +1,329 @@
+"""The flight part of every mission (pure): one step at a time, the INIT handshake (stream, OFFBOARD,
+arm, with retries and back-off), take-off and waypoints, the landing state's mechanics
+(:mod:`air.descent`), pilot takeover, disarm, PX4 link loss and the commands to PX4
+(:mod:`air.mission_commands`).
+
+A mission composes a :class:`Flight` with the logic of its landing-zone states, given to
+:meth:`Flight.step` as a :class:`StatePlan`: for each state it owns, what to decide and what to
+stream. The flight runs the states of its own that the plan does not take over (INIT, TAKEOFF,
+MISSION, LANDING, HOLD).
+
+Decisions
+---------
+* Time is ``VehicleSnapshot.t``; it must never go backwards (ValueError).
+* Command results reported with :meth:`Flight.command_result` take effect at the next
+  :meth:`Flight.step`. A command with no result after ``command_timeout_s`` counts as failed
+  (the shell may also report the timeout; whichever comes first counts, the other is ignored).
+  Results for a command that is not outstanding are ignored.
+* Failed SET_OFFBOARD / ARM / LAND_HERE / DISARM are retried after ``offboard_backoff_s * 2**(n-1)``
+  (n: failed attempts so far), at most ``offboard_retries`` times after the first try.
+* INIT asks ARM only once an accepted SET_OFFBOARD ack and the OFFBOARD mode have both been seen;
+  an accepted ack whose mode does not show within ``command_timeout_s`` counts as a failure.
+* "Airborne at start": landed_state 2, 3 or 4, or armed while not reported on the ground.
+  In OFFBOARD it holds there for good (HOLD, no take-off, no landing: the operator decides);
+  otherwise ABORTED without ever commanding.
+* Pilot takeover: once OFFBOARD has been seen, the main mode other than OFFBOARD while armed is
+  PILOT, except PX4's AUTO.LAND after our own LAND_HERE and anything after our own touchdown.
+  Out of OFFBOARD while disarmed during INIT: ABORTED (never re-enter OFFBOARD).
+* Disarmed: LANDED in LANDING, and also elsewhere when PX4 reports the vehicle on the ground after
+  a descent of this flight (PX4's auto-disarm after a touchdown the mission was climbing out of);
+  ABORTED otherwise.
+* PX4 link loss (not connected, or no position): no decision at all; the last setpoint's
+  position is held without its velocity feed-forward (a descent stops where it had got to rather
+  than going on blind); one event when it goes and one when it comes back.
+* A low battery during TAKEOFF or MISSION goes to PRELANDING at once (unless the mission says
+  otherwise: the paper's algorithm has no battery rule).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from air.battery import battery_is_low, battery_text
+from air.descent import Descent
+from air.mission_commands import CommandBook
+from air.mission_config import MissionConfig
+from air.mission_log import MissionLog, r3p
+from air.mission_types import (
+    TERMINAL_STATES,
+    CommandKind,
+    Decision,
+    FeedSnapshot,
+    Point2,
+    Point3,
+    Setpoint,
+    State,
+    VehicleSnapshot,
+)
+from air.pad_geometry import PadGeometry
+from panodock.px4 import AIRBORNE_LANDED_STATES, LANDED_STATE_ON_GROUND, MAIN_OFFBOARD
+
+Logic = Callable[[VehicleSnapshot, FeedSnapshot], None]
+Aim = Callable[[VehicleSnapshot], "Setpoint | None"]
+
+
+def _ignore(vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
+    """Nothing to do."""
+
+
+@dataclass(frozen=True)
+class StatePlan:
+    """What a mission adds to the flight: the decisions (``logic``) and setpoints (``aim``) of the
+    states it owns, and what it does first with every feed (``observe``, in every non-terminal step,
+    also while PX4's link is lost)."""
+
+    logic: Mapping[State, Logic] = field(default_factory=dict)
+    aim: Mapping[State, Aim] = field(default_factory=dict)
+    observe: Logic = _ignore
+
+
+class Flight:
+    """The flight part of a mission; see the module docstring.
+
+    ``battery_cuts_transit``: whether a low battery cuts TAKEOFF and MISSION short.
+    """
+
+    def __init__(self, config: MissionConfig, *, battery_cuts_transit: bool = True) -> None:
+        if not isinstance(config, MissionConfig):
+            raise ValueError(f"config must be a MissionConfig, got {type(config).__name__}")
+        self.config = config
+        self.log = MissionLog()
+        self.commands = CommandBook(max_attempts=config.offboard_retries + 1, timeout_s=config.command_timeout_s,
+                                    backoff_s=config.offboard_backoff_s, note=self.log.note)
+        self.geometry = PadGeometry(config)
+        self.descent = Descent(config, self.log, self.commands, self.geometry)
+        self._battery_cuts_transit = battery_cuts_transit
+        self._home: Point3 | None = None
+        self._stream_since: float | None = None
+        self._offboard_seen = False
+        self._link_up: bool | None = None
+        self._last_setpoint: Setpoint | None = None
+        self._waypoint_index = 0
+        self._hold_point: Point3 | None = None
+        self._logic: dict[State, Logic] = {
+            State.INIT: self._logic_init,
+            State.TAKEOFF: self._logic_takeoff,
+            State.MISSION: self._logic_mission,
+            State.LANDING: self.logic_landing,
+            State.HOLD: _ignore,  # nothing to wait for (airborne start, land refused): the operator decides
+        }
+        self._aim: dict[State, Aim] = {
+            State.INIT: lambda v: None if self._home is None else Setpoint(self._home),
+            State.TAKEOFF: lambda v: Setpoint(self.geometry.takeoff_point()),
+            State.MISSION: lambda v: Setpoint(self.geometry.waypoint_point(self._waypoint_index)),
+            State.LANDING: lambda v: self.descent.aim(),
+            State.HOLD: lambda v: None if self._hold_point is None else Setpoint(self._hold_point),
+        }
+
+    @property
+    def hold_point(self) -> Point3 | None:
+        """Where HOLD holds."""
+        return self._hold_point
+
+    # ------------------------------------------------------------------------------------ a step
+    def command_result(self, kind: CommandKind, accepted: bool, t: float, detail: str = "") -> None:
+        """Report a COMMAND_ACK (or a timeout as ``accepted=False``); it counts at the next step."""
+        if not isinstance(kind, CommandKind):
+            raise ValueError(f"kind must be a CommandKind, got {kind!r}")
+        if not isinstance(accepted, bool):
+            raise ValueError(f"accepted must be a bool, got {accepted!r}")
+        if isinstance(t, bool) or not isinstance(t, (int, float)) or not math.isfinite(t):
+            raise ValueError(f"t must be a finite number of seconds, got {t!r}")
+        if self.log.state not in TERMINAL_STATES:
+            self.commands.report(kind, accepted, float(t), str(detail))
+
+    def step(self, vehicle: VehicleSnapshot, feed: FeedSnapshot, plan: StatePlan) -> Decision:
+        """Advance to ``vehicle.t`` and say what to stream and send now."""
+        if not isinstance(vehicle, VehicleSnapshot):
+            raise ValueError(f"vehicle must be a VehicleSnapshot, got {type(vehicle).__name__}")
+        if not isinstance(feed, FeedSnapshot):
+            raise ValueError(f"feed must be a FeedSnapshot, got {type(feed).__name__}")
+        self.log.begin_step(vehicle.t)
+        self.commands.begin_step()
+        if self.log.state in TERMINAL_STATES:
+            self.commands.drop_reports()
+            return Decision(None)
+        plan.observe(vehicle, feed)
+        self.commands.settle(self.log.t)
+        if not (vehicle.connected and vehicle.position is not None):
+            return self._decide(self._link_lost(vehicle))
+        if self._link_up is False:
+            self.log.note("PX4 link back: deciding again", "px4_link_back", {})
+            if self.log.state is State.LANDING:
+                self.descent.restart_ramp(vehicle)  # the ramp goes on from here, not ahead
+        self._link_up = True
+        if not self._check_takeover(vehicle):
+            state = self.log.state
+            (plan.logic.get(state) or self._logic[state])(vehicle, feed)
+        state = self.log.state
+        setpoint = None if state in TERMINAL_STATES else (plan.aim.get(state) or self._aim[state])(vehicle)
+        self._last_setpoint = setpoint
+        return self._decide(setpoint)
+
+    def _link_lost(self, vehicle: VehicleSnapshot) -> Setpoint | None:
+        if self._link_up:
+            self.log.note("PX4 link lost (no fresh heartbeat or no position): holding the last setpoint's "
+                          "position, no decisions until it is back", "px4_link_lost",
+                          {"connected": vehicle.connected, "position": vehicle.position is not None})
+        if self._link_up is not None:
+            self._link_up = False
+        held = self._last_setpoint
+        if held is not None and held.position is not None and held.velocity is not None:
+            held = Setpoint(held.position, yaw=held.yaw)  # no feed-forward: a descent stops, blind
+        return held
+
+    def _decide(self, setpoint: Setpoint | None) -> Decision:
+        return Decision(setpoint, self.commands.asked, self.log.step_events)
+
+    # ------------------------------------------------------------------ takeover, disarm checks
+    def _check_takeover(self, vehicle: VehicleSnapshot) -> bool:
+        """Pilot takeover and disarm checks; True when they ended the step's logic."""
+        mode, state = vehicle.main_mode, self.log.state
+        if mode == MAIN_OFFBOARD:
+            self._offboard_seen = True
+        elif self._offboard_seen and not (state is State.LANDING and self.descent.mode_is_ours(vehicle)):
+            data = {"main_mode": mode, "sub_mode": vehicle.sub_mode, "armed": vehicle.armed}
+            if vehicle.armed:
+                self.log.go(State.PILOT, f"main mode left OFFBOARD (now {mode}) while armed: the pilot or PX4 has "
+                            "control; no setpoint or command ever again", "pilot_takeover", data)
+                return True
+            if state is State.INIT:
+                self.log.go(State.ABORTED, f"main mode left OFFBOARD (now {mode}) before arming: someone else has "
+                            "control; not re-entering OFFBOARD", "offboard_lost_before_arming", data)
+                return True
+        if state is not State.INIT and not vehicle.armed:
+            data = {"landed_state": vehicle.landed_state}
+            if state is State.LANDING:
+                self.log.go(State.LANDED, "disarmed on the ground: landed", "disarmed", data)
+            elif vehicle.landed_state == LANDED_STATE_ON_GROUND and self.descent.happened:
+                self.log.go(State.LANDED, f"disarmed on the ground during {state.value} (PX4 disarms a vehicle "
+                            "that has landed): landed where it stands", "disarmed", data)
+            else:
+                self.log.go(State.ABORTED, f"vehicle disarmed during {state.value} (landed_state "
+                            f"{vehicle.landed_state}): stopping", "disarmed_in_flight", data)
+            return True
+        return False
+
+    # -------------------------------------------------------------------------------- INIT
+    def _logic_init(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
+        cfg, t = self.config, self.log.t
+        if self._stream_since is None:
+            self._first_contact(vehicle)
+            return
+        offboard = self.commands.slot(CommandKind.SET_OFFBOARD)
+        in_offboard = vehicle.main_mode == MAIN_OFFBOARD
+        if offboard.accepted_at is not None and in_offboard and vehicle.armed:
+            self.log.go(State.TAKEOFF, "armed in OFFBOARD: taking off", "armed",
+                        {"takeoff_point": r3p(self.geometry.takeoff_point()), "centre": r3p(self.geometry.centre)})
+            return
+        if offboard.accepted_at is None or not in_offboard:
+            if offboard.accepted_at is not None and t - offboard.accepted_at >= cfg.command_timeout_s:
+                self.commands.failed(offboard, t, f"accepted but the main mode still shows {vehicle.main_mode} "
+                                     f"after {cfg.command_timeout_s:g} s")
+            if offboard.exhausted:
+                self.log.go(State.ABORTED, f"OFFBOARD refused {offboard.attempts} times (last: "
+                            f"{offboard.last_detail}): not flying", "offboard_refused", {"attempts": offboard.attempts})
+            elif t - self._stream_since >= cfg.stream_warmup_s and offboard.due(t):
+                self.commands.ask(CommandKind.SET_OFFBOARD, f"setpoints streamed for {t - self._stream_since:.2f} s", t)
+            return
+        self._arm(vehicle)
+
+    def _arm(self, vehicle: VehicleSnapshot) -> None:
+        cfg, t = self.config, self.log.t
+        arm = self.commands.slot(CommandKind.ARM)
+        if arm.accepted_at is not None and not vehicle.armed and t - arm.accepted_at >= cfg.command_timeout_s:
+            self.commands.failed(arm, t, f"accepted but not armed after {cfg.command_timeout_s:g} s")
+        if arm.exhausted:
+            self.log.go(State.ABORTED, f"arming refused {arm.attempts} times (last: {arm.last_detail}): not flying",
+                        "arm_refused", {"attempts": arm.attempts})
+        elif not vehicle.armed and arm.due(t):
+            self.commands.ask(CommandKind.ARM, "in OFFBOARD", t)
+
+    def _first_contact(self, vehicle: VehicleSnapshot) -> None:
+        cfg = self.config
+        assert vehicle.position is not None
+        data = {"position": r3p(vehicle.position), "landed_state": vehicle.landed_state, "armed": vehicle.armed,
+                "main_mode": vehicle.main_mode}
+        airborne = vehicle.landed_state in AIRBORNE_LANDED_STATES or (
+            vehicle.armed and vehicle.landed_state != LANDED_STATE_ON_GROUND)
+        if airborne:
+            self.geometry.locate(cfg.pad_position)
+            if vehicle.main_mode == MAIN_OFFBOARD:
+                self._offboard_seen = True
+                self._hold_point = vehicle.position
+                self.log.go(State.HOLD, "vehicle airborne at start and already in OFFBOARD: holding here, never "
+                            "taking off", "airborne_start_offboard", data)
+            else:
+                self.log.go(State.ABORTED, "vehicle airborne and not in OFFBOARD at start: not taking control",
+                            "airborne_start_not_offboard", data)
+            return
+        self._home = vehicle.position
+        self.geometry.locate(cfg.pad_position if cfg.pad_position is not None else vehicle.position)
+        self._stream_since = self.log.t
+        self.log.note("on the ground: streaming a hold setpoint before asking for OFFBOARD", "stream_start",
+                      {**data, "centre": r3p(self.geometry.centre)})
+
+    # ------------------------------------------------------------------------ TAKEOFF, MISSION
+    def _logic_takeoff(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
+        if self._battery_cuts_short(vehicle):
+            return
+        if self.geometry.reached(vehicle, self.geometry.takeoff_point()):
+            data = {"position": r3p(vehicle.position)}
+            if self.config.waypoints:
+                self._waypoint_index = 0
+                self.log.go(State.MISSION, "take-off height reached: flying the mission", "takeoff_done", data)
+            else:
+                self.log.go(State.PRELANDING, "take-off height reached, no waypoints: pre-landing", "takeoff_done",
+                            data)
+
+    def _logic_mission(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
+        if self._battery_cuts_short(vehicle):
+            return
+        total = len(self.config.waypoints)
+        index = self._waypoint_index
+        if not self.geometry.reached(vehicle, self.geometry.waypoint_point(index)):
+            return
+        data = {"waypoint": index + 1, "of": total, "position": r3p(vehicle.position)}
+        if index + 1 >= total:
+            self.log.go(State.PRELANDING, f"waypoint {index + 1} of {total} reached: mission done, pre-landing",
+                        "mission_done", data)
+        else:
+            self._waypoint_index = index + 1
+            self.log.note(f"waypoint {index + 1} of {total} reached", "waypoint_reached", data)
+
+    def _battery_cuts_short(self, vehicle: VehicleSnapshot) -> bool:
+        if not (self._battery_cuts_transit and battery_is_low(vehicle, self.config)):
+            return False
+        self.log.go(State.PRELANDING, f"battery low ({battery_text(vehicle)}) during {self.log.state.value}: "
+                    "going to the pre-landing point at once", "battery_low",
+                    {"battery_remaining": vehicle.battery_remaining, "battery_low": vehicle.battery_low})
+        return True
+
+    # ------------------------------------------------------------------------ HOLD, LANDING
+    def hold(self, point: Point3, reason: str, cause: str, data: Mapping[str, Any]) -> None:
+        """HOLD at ``point``."""
+        self.log.go(State.HOLD, reason, cause, data)
+        self._hold_point = point
+
+    def land_offboard(self, target: Point2, vehicle: VehicleSnapshot) -> None:
+        """The offboard descent to ``target`` (the state is LANDING)."""
+        self.descent.start_offboard(target, vehicle)
+
+    def land_with_px4(self, vehicle: VehicleSnapshot, *, stream_until_accepted: bool) -> None:
+        """PX4's land mode where the vehicle is (the state is LANDING); LAND_HERE is asked in this step."""
+        self.descent.start_px4(vehicle, stream_until_accepted=stream_until_accepted)
+        self.logic_landing(vehicle, FeedSnapshot(False, "not watched during a PX4 landing"))
+
+    def logic_landing(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
+        """Landing mechanics: LAND_HERE for PX4 landings, then touchdown and disarm."""
+        if self.descent.touchdown(vehicle):
+            return
+        if self.descent.by_px4 and not self.descent.ask_land_here():
+            slot = self.commands.slot(CommandKind.LAND_HERE)
+            assert vehicle.position is not None
+            self._hold_point = vehicle.position
+            self.log.go(State.HOLD, f"LAND_HERE not accepted after {slot.attempts} tries ({slot.last_detail}): "
+                        "holding here; PX4's own failsafes act", "land_command_refused", {"attempts": slot.attempts})

@@ -1,0 +1,369 @@
+"""The landing zone (pure): the mission's states between the flight and the touchdown.
+
+Xc: the pad; "in the zone": within ``r_scan`` of Xc, horizontally.
+
+PRELANDING
+    Fly to Xc at ``prelanding_alt``. Feed unknown: HOLD there (resume PRELANDING). Someone in
+    the zone: RETREAT, or EMERGENCY_LANDING at once when the battery is low. At the point with the
+    zone clear (known feed) for ``clear_dwell_s`` in this state: LANDING on the pad.
+RETREAT / HOVER
+    Fly to Xc + ``retreat_offset`` at ``retreat_alt`` (after a vertical climb to ``prelanding_alt``
+    when coming out of a descent); HOVER on arrival. The hover timer starts on entering RETREAT,
+    i.e. when the danger was seen. Zone clear for ``clear_dwell_s``: PRELANDING. Someone in the zone
+    (known feed) and the timer past ``hover_timeout_s`` or the battery low: EMERGENCY_LANDING. An
+    unknown feed keeps it hovering (the timer runs; the emergency waits for a known feed).
+EMERGENCY_LANDING
+    Solve for a spot with all persons seen (:mod:`air.landing_spot`); fly to it at
+    ``prelanding_alt``, then LANDING there. No feasible spot: hover where it is (never lower than
+    ``prelanding_alt``), re-solve at most once per ``replan_interval_s`` while someone is in the
+    zone, back to PRELANDING once the zone has been clear for ``clear_dwell_s``. Someone within the
+    watch radius of the spot before the descent: re-plan. Feed unknown: HOLD (resume
+    EMERGENCY_LANDING, which re-plans).
+LANDING
+    Offboard descent (:mod:`air.descent`), people watched until touchdown. Pad: anyone in the zone
+    aborts (RETREAT, climbing first). Emergency spot: anyone within the watch radius of it, or a
+    tracked person whose velocity (fitted over the last second, :mod:`air.approach`) brings them
+    within it before touchdown, re-plans (EMERGENCY_LANDING, climbing first). Feed unknown: HOLD at
+    ``prelanding_alt`` above the target (resume PRELANDING for the pad, EMERGENCY_LANDING for a
+    spot). Once in ground contact the descent is committed: nothing aborts it.
+HOLD
+    Hold the point; the feed known again: back to the resume state. Battery low with the feed
+    unknown: ``unknown_lowbat_action`` 0 keeps holding (PX4's battery failsafe acts); 1 lands on the
+    pad with PX4's land mode (LAND_HERE above the pad), but only when holding on the way to the pad
+    (resume PRELANDING): after people were seen (hover, emergency) a blind landing on the pad is not
+    taken, PX4's failsafe acts.
+
+Holding outcome: HOLD, RETREAT/HOVER on an unknown feed, and EMERGENCY_LANDING without a feasible spot.
+
+Decisions
+---------
+* "Within r_scan" is ``<=``; "within the watch radius of the spot" is ``<`` (the optimizer often
+  puts the spot exactly on a danger circle, which must not count as unsafe).
+* The clear dwell (:mod:`air.dwell`) counts only known-clear steps in the current state (RETREAT ->
+  HOVER keeps it), also on the way to the point; landing needs the point reached as well.
+* The hover timeout is strict (``>``) and adds up over the retreats of one approach. A timed-out
+  hover whose zone is clear at that moment does not land in an emergency: the clear dwell decides.
+* One transition per step; entering EMERGENCY_LANDING solves in the same step, and a LAND_HERE
+  landing asks the command in the same step.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from air.approach import MotionEstimator, closest_approach
+from air.battery import battery_is_low, battery_text
+from air.dwell import Dwell
+from air.flight import Flight, StatePlan
+from air.landing_spot import LandingSpots, Solver
+from air.mission_log import r3, r3p
+from air.mission_types import CommandKind, FeedSnapshot, Person, Point3, Setpoint, State, VehicleSnapshot
+from air.pad_geometry import nearest_first
+
+Zone = list[tuple[float, Person]]
+
+
+class LandingZone:
+    """The mission's landing-zone states on a :class:`~air.flight.Flight` (see the module docstring);
+    :attr:`plan` gives them to :meth:`Flight.step`."""
+
+    def __init__(self, flight: Flight, solver: Solver) -> None:
+        self._flight = flight
+        self._config = flight.config
+        self._log = flight.log
+        self._geometry = flight.geometry
+        self.spots = LandingSpots(flight.config, flight.log, flight.geometry, solver)
+        self._clear = Dwell(self._config.clear_dwell_s)
+        self._hover = Dwell(self._config.hover_timeout_s, strict=True)
+        self._climb_leg: Point3 | None = None
+        self._hover_point: Point3 | None = None
+        self._resume: State | None = None
+        self._landing_on_pad = True
+        self._lowbat_noted = False
+        self._hover_feed_known = True
+        self._motion = MotionEstimator()
+        self._log.on_enter(self._entered)
+        self.plan = StatePlan(
+            logic={
+                State.PRELANDING: self._logic_prelanding,
+                State.RETREAT: self._logic_hover,
+                State.HOVER: self._logic_hover,
+                State.EMERGENCY_LANDING: self._logic_emergency,
+                State.LANDING: self._logic_watched_landing,
+                State.HOLD: self._logic_hold,
+            },
+            aim={
+                State.PRELANDING: lambda v: Setpoint(self._geometry.prelanding_point()),
+                State.RETREAT: lambda v: Setpoint(self._climb_leg or self._geometry.retreat_point()),
+                State.HOVER: lambda v: Setpoint(self._climb_leg or self._geometry.retreat_point()),
+                State.EMERGENCY_LANDING: self._aim_emergency,
+            },
+            observe=self._observe,
+        )
+
+    @property
+    def hover_time(self) -> float | None:
+        """Seconds hovered with someone in the zone in this approach (all retreats), or None."""
+        if not self._log.started or self._log.state not in (State.RETREAT, State.HOVER):
+            return None
+        return self._hover.elapsed(self._log.t)
+
+    def is_holding(self) -> bool:
+        """Whether the state waits with no decision it can take (see "Holding outcome")."""
+        if self._log.state in (State.RETREAT, State.HOVER):
+            return not self._hover_feed_known  # hovering on an unknown feed: no decision can be taken
+        return self._log.state is State.EMERGENCY_LANDING and self.spots.spot is None
+
+    def _observe(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
+        if feed.known:
+            self._motion.update(vehicle.t, feed.persons)
+
+    def _entered(self, new: State, old: State) -> None:
+        if not (old is State.RETREAT and new is State.HOVER):
+            self._clear.stop()
+            self._climb_leg = None
+        if new is not State.HOLD:
+            self._lowbat_noted = False
+        self._hover_feed_known = True
+
+    # ------------------------------------------------------------------------------ helpers
+    def _zone(self, feed: FeedSnapshot) -> Zone:
+        """Persons within r_scan of the pad, nearest first (empty when unknown)."""
+        if not feed.known:
+            return []
+        centre = self._geometry.require_centre()
+        return [(d, p) for d, p in nearest_first(feed.persons, centre) if d <= self._config.r_scan]
+
+    @staticmethod
+    def _zone_data(feed: FeedSnapshot, zone: Zone) -> dict[str, Any]:
+        data: dict[str, Any] = {"feed_known": feed.known, "persons": len(feed.persons) if feed.known else None,
+                                "in_zone": len(zone)}
+        if zone:
+            data["nearest_m"] = r3(zone[0][0])
+            data["nearest_track"] = zone[0][1].track_id
+        if not feed.known:
+            data["feed_reason"] = feed.reason
+        return data
+
+    def _climbed(self, vehicle: VehicleSnapshot) -> None:
+        if self._climb_leg is not None and self._geometry.reached(vehicle, self._climb_leg):
+            self._climb_leg = None
+
+    def _enter_hold(self, point: Point3, resume: State, reason: str, cause: str, data: dict[str, Any]) -> None:
+        self._flight.hold(point, reason, cause, {**data, "hold_point": r3p(point), "resume": resume.value})
+        self._resume = resume
+
+    def _enter_retreat(self, vehicle: VehicleSnapshot, reason: str, cause: str, data: dict[str, Any],
+                       *, climb: bool = False) -> None:
+        self._log.go(State.RETREAT, reason, cause, {**data, "retreat_point": r3p(self._geometry.retreat_point())})
+        self._hover.start(self._log.t)
+        if climb:
+            assert vehicle.position is not None
+            self._climb_leg = (vehicle.position[0], vehicle.position[1], self._geometry.prelanding_d())
+
+    def _enter_emergency(self, vehicle: VehicleSnapshot, feed: FeedSnapshot, reason: str, cause: str,
+                         data: dict[str, Any], *, climb: bool = False) -> None:
+        self._log.go(State.EMERGENCY_LANDING, reason, cause, data)
+        self.spots.forget(reason_too=True)
+        self._hover_point = self._geometry.kept_altitude(vehicle)
+        if climb:
+            self._hover_point = (self._hover_point[0], self._hover_point[1], self._geometry.prelanding_d())
+            self._climb_leg = self._hover_point
+        if self.spots.due():
+            self.spots.plan(feed)
+
+    # ----------------------------------------------------------------------------- PRELANDING
+    def _logic_prelanding(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
+        cfg = self._config
+        if not feed.known:
+            self._enter_hold(self._geometry.prelanding_point(), State.PRELANDING,
+                             f"pad feed unknown ({feed.reason}): holding at the pre-landing point, not descending",
+                             "feed_unknown", self._zone_data(feed, []))
+            return
+        zone = self._zone(feed)
+        data = self._zone_data(feed, zone)
+        if zone:
+            nearest, hovered = zone[0][0], self._hover.banked
+            if battery_is_low(vehicle, cfg):
+                self._enter_emergency(vehicle, feed, f"person at {nearest:.2f} m within r_scan {cfg.r_scan:g} m "
+                                      f"and battery low ({battery_text(vehicle)}): emergency landing without "
+                                      "hovering", "person_in_zone_battery_low", data)
+            elif self._hover.enough(hovered):
+                self._enter_emergency(vehicle, feed, f"person at {nearest:.2f} m within r_scan {cfg.r_scan:g} m "
+                                      f"again after hovering {hovered:.2f} s in all (timeout "
+                                      f"{cfg.hover_timeout_s:g} s): emergency landing", "hover_timeout",
+                                      {**data, "hovered_s": r3(hovered)})
+            else:
+                self._enter_retreat(vehicle, f"person at {nearest:.2f} m within r_scan {cfg.r_scan:g} m: "
+                                    "retreating to hover", "person_in_zone", data)
+            return
+        clear_for = self._clear.hold(True, self._log.t)
+        assert clear_for is not None
+        if self._clear.enough(clear_for) and self._geometry.reached(vehicle, self._geometry.prelanding_point()):
+            centre = self._geometry.require_centre()
+            self._log.go(State.LANDING, f"zone clear for {clear_for:.2f} s at the pre-landing point: landing on "
+                         "the pad", "zone_clear",
+                         {**data, "clear_s": r3(clear_for), "target": r3p((centre[0], centre[1]))})
+            self._landing_on_pad = True
+            self._flight.land_offboard((centre[0], centre[1]), vehicle)
+
+    # ------------------------------------------------------------------------- RETREAT / HOVER
+    def _logic_hover(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
+        cfg, t = self._config, self._log.t
+        self._climbed(vehicle)
+        hovered = self._hover.elapsed(t)
+        assert hovered is not None
+        if (self._log.state is State.RETREAT and self._climb_leg is None
+                and self._geometry.reached(vehicle, self._geometry.retreat_point())):
+            self._log.go(State.HOVER, f"at the retreat point: hovering ({hovered:.2f} s since the danger was seen)",
+                         "retreat_reached", {"timer_s": r3(hovered), "position": r3p(vehicle.position)})
+            return
+        if feed.known != self._hover_feed_known:
+            self._hover_feed_known = feed.known
+            self._log.note("pad feed known again" if feed.known else f"pad feed unknown ({feed.reason}): keep "
+                           "hovering, the timer runs; an emergency landing waits for a known feed",
+                           "feed_known" if feed.known else "feed_unknown",
+                           {**self._zone_data(feed, []), "timer_s": r3(hovered)})
+        if not feed.known:
+            self._clear.hold(False, t)
+            return
+        zone = self._zone(feed)
+        data = {**self._zone_data(feed, zone), "timer_s": r3(hovered)}
+        clear_for = self._clear.hold(not zone, t)
+        if not zone:
+            if self._clear.enough(clear_for):
+                self._hover.bank(t)  # a person who comes back does not restart the hover timeout
+                self._log.go(State.PRELANDING, f"zone clear for {clear_for:.2f} s: resuming pre-landing",
+                             "zone_clear", {**data, "clear_s": r3(clear_for), "hovered_s": r3(hovered)})
+            return
+        if battery_is_low(vehicle, cfg):
+            self._enter_emergency(vehicle, feed, f"battery low ({battery_text(vehicle)}) while hovering with a "
+                                  f"person at {zone[0][0]:.2f} m: emergency landing", "battery_low", data)
+        elif self._hover.enough(hovered):
+            self._enter_emergency(vehicle, feed, f"hovered {hovered:.2f} s > timeout {cfg.hover_timeout_s:g} s with "
+                                  f"a person at {zone[0][0]:.2f} m: emergency landing", "hover_timeout", data)
+
+    # ---------------------------------------------------------------------- EMERGENCY_LANDING
+    def _logic_emergency(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
+        spots = self.spots
+        if not feed.known:
+            self._enter_hold(self._geometry.kept_altitude(vehicle), State.EMERGENCY_LANDING,
+                             f"pad feed unknown ({feed.reason}) during the emergency landing: holding, not descending",
+                             "feed_unknown", {**self._zone_data(feed, []), "spot": r3p(spots.spot)})
+            return
+        self._climbed(vehicle)
+        zone = self._zone(feed)
+        spot = spots.spot
+        if spot is None:
+            clear_for = self._clear.hold(not zone, self._log.t)
+            if self._clear.enough(clear_for):
+                self._log.go(State.PRELANDING, f"zone clear for {clear_for:.2f} s while no spot was found: back to "
+                             "pre-landing", "zone_clear", {**self._zone_data(feed, zone), "clear_s": r3(clear_for)})
+            elif zone and spots.due():
+                spots.plan(feed)
+            return
+        danger = [(d, p) for d, p in nearest_first(feed.persons, spot) if d < spots.watch_radius]
+        if danger:
+            self._log.note(f"person at {danger[0][0]:.2f} m from the spot, within {spots.watch_radius:g} m: "
+                           "re-planning", "spot_unsafe", {"spot": r3p(spot), "distance_m": r3(danger[0][0])})
+            spots.forget()
+            self._hover_point = self._geometry.kept_altitude(vehicle)
+            if spots.due():
+                spots.plan(feed)
+            return
+        above_spot = (spot[0], spot[1], self._geometry.prelanding_d())
+        if self._climb_leg is None and self._geometry.reached(vehicle, above_spot):
+            self._log.go(State.LANDING, f"above the emergency spot ({spot[0]:.2f}, {spot[1]:.2f}): descending",
+                         "spot_reached", {**self._zone_data(feed, zone), "target": r3p(spot)})
+            self._landing_on_pad = False
+            self._flight.land_offboard(spot, vehicle)
+
+    def _aim_emergency(self, vehicle: VehicleSnapshot) -> Setpoint:
+        if self._climb_leg is not None:
+            return Setpoint(self._climb_leg)
+        spot = self.spots.spot
+        if spot is not None:
+            return Setpoint((spot[0], spot[1], self._geometry.prelanding_d()))
+        assert self._hover_point is not None
+        return Setpoint(self._hover_point)
+
+    # --------------------------------------------------------------------------------- LANDING
+    def _logic_watched_landing(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
+        descent = self._flight.descent
+        if descent.by_px4:
+            self._flight.logic_landing(vehicle, feed)
+            return
+        if descent.touchdown(vehicle):
+            return
+        if descent.in_ground_contact(vehicle):
+            return  # on the ground in all but name: climbing back out, blind or not, is the worse act
+        target = descent.target
+        assert target is not None
+        if not feed.known:
+            resume = State.PRELANDING if self._landing_on_pad else State.EMERGENCY_LANDING
+            self._enter_hold((target[0], target[1], self._geometry.prelanding_d()), resume,
+                             f"pad feed unknown ({feed.reason}) during the descent: stopping, climbing to the "
+                             "pre-landing height and holding", "feed_unknown", self._zone_data(feed, []))
+            return
+        if self._landing_on_pad:
+            zone = self._zone(feed)
+            if zone:
+                self._enter_retreat(vehicle, f"person at {zone[0][0]:.2f} m within r_scan {self._config.r_scan:g} "
+                                    "m during the descent: landing aborted, climbing back", "landing_aborted",
+                                    self._zone_data(feed, zone), climb=True)
+            return
+        self._watch_spot(vehicle, feed, target)
+
+    def _watch_spot(self, vehicle: VehicleSnapshot, feed: FeedSnapshot, target: tuple[float, float]) -> None:
+        """The descent to an emergency spot: re-plan when someone is, or is about to be, too near it."""
+        radius = self.spots.watch_radius
+        danger = [(d, p) for d, p in nearest_first(feed.persons, target) if d < radius]
+        if danger:
+            self._enter_emergency(vehicle, feed, f"person at {danger[0][0]:.2f} m from the spot, within "
+                                  f"{radius:g} m, during the descent: climbing and re-planning",
+                                  "spot_unsafe", {"spot": r3p(target), "distance_m": r3(danger[0][0])}, climb=True)
+            return
+        assert vehicle.position is not None
+        to_touchdown_s = max(0.0, self._geometry.require_centre()[2] - vehicle.position[2]) / self._config.descent_speed
+        for person in feed.persons:
+            velocity = self._motion.velocity(person.track_id)
+            if velocity is None:
+                continue
+            nearest = closest_approach((person.north, person.east), velocity, target, to_touchdown_s)
+            if nearest < radius:
+                speed = (velocity[0] ** 2 + velocity[1] ** 2) ** 0.5
+                self._enter_emergency(vehicle, feed, f"person heading for the spot at {speed:.1f} m/s: within "
+                                      f"{nearest:.2f} m of it before touchdown in {to_touchdown_s:.1f} s: climbing "
+                                      "and re-planning", "spot_approached",
+                                      {"spot": r3p(target), "predicted_distance_m": r3(nearest),
+                                       "speed_mps": r3(speed), "to_touchdown_s": r3(to_touchdown_s)}, climb=True)
+                return
+
+    # ------------------------------------------------------------------------------------ HOLD
+    def _logic_hold(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
+        resume = self._resume
+        if resume is None:
+            return
+        if feed.known:
+            self._log.go(resume, f"pad feed known again: resuming {resume.value}", "feed_known",
+                         self._zone_data(feed, self._zone(feed)))
+            if resume is State.EMERGENCY_LANDING:
+                self.spots.forget()
+                self._hover_point = self._flight.hold_point
+            return
+        if not battery_is_low(vehicle, self._config):
+            return
+        action = self._config.unknown_lowbat_action
+        data = {"battery_remaining": vehicle.battery_remaining, "battery_low": vehicle.battery_low,
+                "feed_reason": feed.reason, "action": action}
+        if action == 1 and resume is State.PRELANDING and self._flight.commands.can_ask(CommandKind.LAND_HERE):
+            # HOLD with resume PRELANDING always holds at the pre-landing point above the pad.
+            if self._geometry.reached(vehicle, self._geometry.prelanding_point()):
+                self._log.go(State.LANDING, f"battery low ({battery_text(vehicle)}) with the pad feed unknown "
+                             f"({feed.reason}): landing on the pad with PX4's land mode", "battery_low_feed_unknown",
+                             data)
+                self._flight.land_with_px4(vehicle, stream_until_accepted=True)
+        elif not self._lowbat_noted:
+            self._lowbat_noted = True
+            self._log.note(f"battery low ({battery_text(vehicle)}) with the pad feed unknown: holding; PX4's battery "
+                           "failsafe acts", "battery_low_feed_unknown", data)

@@ -1,0 +1,144 @@
+"""The mission's configuration, made from the air unit's parameter values (pure).
+
+:meth:`MissionConfig.from_params` is the one way from a parameter to the state machine: each
+field that a parameter sets has no default of its own (the parameter table in
+:mod:`air.parameters` holds the defaults), and :data:`PARAM_FIELDS` says which parameter sets it.
+The few fields no parameter sets (internal timings, the paper variant's message count) keep
+their defaults here. The rules between parameters (:func:`air.parameters.cross_parameter_problems`)
+are checked on the fields too.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from air.parameters import cross_parameter_problems
+from air.mission_types import Point3
+from air.value_checks import integer, non_negative, optional_vector, positive, set_field, vector
+from panodock.checks import finite
+
+PARAM_FIELDS: Mapping[str, str] = {
+    "PDA_R_SCAN": "r_scan",
+    "PDA_R_SEARCH": "r_search",
+    "PDA_R_DANGER": "r_danger",
+    "PDA_R_MARGIN": "danger_margin",
+    "PDA_ALPHA": "alpha",
+    "PDA_HOVER_TMO": "hover_timeout_s",
+    "PDA_CLEAR_DWELL": "clear_dwell_s",
+    "PDA_TKO_ALT": "takeoff_alt",
+    "PDA_PRELAND_ALT": "prelanding_alt",
+    "PDA_RETREAT_ALT": "retreat_alt",
+    "PDA_WP_RADIUS": "waypoint_radius",
+    "PDA_BAT_LOW": "battery_low_fraction",
+    "PDA_UNK_LOWBAT": "unknown_lowbat_action",
+    "PDA_DESC_SPEED": "descent_speed",
+    "PDA_OFFB_RETRY": "offboard_retries",
+    "PDA_OFFB_BACKOFF": "offboard_backoff_s",
+    "PDA_CMD_TMO": "command_timeout_s",
+}
+"""Parameter name -> the field it sets one to one (``retreat_offset`` is PDA_RETREAT_N, PDA_RETREAT_E)."""
+
+RETREAT_OFFSET_PARAMS = ("PDA_RETREAT_N", "PDA_RETREAT_E")
+_INTEGER_PARAMS = frozenset({"PDA_UNK_LOWBAT", "PDA_OFFB_RETRY"})
+_PARAM_NAME = re.compile(r"PDA_[A-Z0-9_]+")
+
+
+@dataclass(frozen=True, kw_only=True)
+class MissionConfig:
+    """Mission parameters (metres, seconds, fractions); see :meth:`from_params`.
+
+    Heights (``takeoff_alt``, ``prelanding_alt``, ``retreat_alt``) are metres above the pad.
+    ``waypoints`` are N/E/D offsets from the pad (D negative = up). ``pad_position`` is the pad's
+    local NED; None means the take-off point (the vehicle takes off from the pad).
+    ``danger_margin``: extra metres kept from perceived people when choosing a spot (perception
+    noise); the descent re-plans when someone comes within ``r_danger`` + half of it.
+    Set by no parameter: ``stream_warmup_s``, how long setpoints stream before OFFBOARD is asked;
+    ``below_ground_m``, how far below the ground the final descent setpoint goes, so PX4's land
+    detector fires; ``replan_interval_s``, the least time between two landing-spot solves;
+    ``danger_threshold``, the paper variant's danger-message count (300 = 15 s at 20 Hz).
+    """
+
+    r_scan: float
+    r_search: float
+    r_danger: float
+    danger_margin: float
+    alpha: float
+    hover_timeout_s: float
+    clear_dwell_s: float
+    takeoff_alt: float
+    prelanding_alt: float
+    retreat_alt: float
+    retreat_offset: tuple[float, float]
+    waypoint_radius: float
+    battery_low_fraction: float
+    unknown_lowbat_action: int
+    descent_speed: float
+    offboard_retries: int
+    offboard_backoff_s: float
+    command_timeout_s: float
+    pad_position: Point3 | None
+    waypoints: tuple[Point3, ...] = ()
+    stream_warmup_s: float = 1.2
+    below_ground_m: float = 0.5
+    replan_interval_s: float = 1.0
+    danger_threshold: int = 300
+
+    @classmethod
+    def from_params(cls, values: Mapping[str, float | int], *, pad_position: Point3 | None,
+                    waypoints: tuple[Point3, ...] = ()) -> MissionConfig:
+        """The configuration from the air unit's parameter values (every ``PDA_`` parameter it uses)."""
+        kwargs: dict[str, Any] = {
+            field: int(values[name]) if name in _INTEGER_PARAMS else values[name]
+            for name, field in PARAM_FIELDS.items()
+        }
+        kwargs["retreat_offset"] = tuple(values[name] for name in RETREAT_OFFSET_PARAMS)
+        return cls(**kwargs, pad_position=pad_position, waypoints=waypoints)
+
+    def parameter_values(self) -> dict[str, float | int]:
+        """The parameter values this configuration holds (the inverse of :meth:`from_params`)."""
+        values = {name: getattr(self, field) for name, field in PARAM_FIELDS.items()}
+        values.update(zip(RETREAT_OFFSET_PARAMS, self.retreat_offset))
+        return values
+
+    def __post_init__(self) -> None:
+        for name in ("r_scan", "r_search", "hover_timeout_s", "takeoff_alt", "prelanding_alt", "retreat_alt",
+                     "waypoint_radius", "descent_speed", "offboard_backoff_s", "command_timeout_s",
+                     "below_ground_m", "replan_interval_s"):
+            set_field(self, name, positive(getattr(self, name), f"MissionConfig.{name}"))
+        for name in ("r_danger", "danger_margin", "alpha", "clear_dwell_s", "stream_warmup_s"):
+            set_field(self, name, non_negative(getattr(self, name), f"MissionConfig.{name}"))
+        set_field(self, "retreat_offset", vector(self.retreat_offset, 2, "MissionConfig.retreat_offset"))
+        try:
+            raw_waypoints = tuple(self.waypoints)
+        except TypeError:
+            raise ValueError(
+                f"MissionConfig.waypoints must be a sequence of N/E/D triples, got {self.waypoints!r}") from None
+        waypoints = tuple(vector(w, 3, f"MissionConfig.waypoints[{i}]") for i, w in enumerate(raw_waypoints))
+        set_field(self, "waypoints", waypoints)
+        set_field(self, "pad_position", optional_vector(self.pad_position, 3, "MissionConfig.pad_position"))
+        fraction = finite(self.battery_low_fraction, "MissionConfig.battery_low_fraction")
+        if not 0.0 <= fraction <= 1.0:
+            raise ValueError(f"MissionConfig.battery_low_fraction must be 0..1, got {fraction}")
+        set_field(self, "battery_low_fraction", fraction)
+        if integer(self.unknown_lowbat_action, "MissionConfig.unknown_lowbat_action") not in (0, 1):
+            raise ValueError(
+                f"MissionConfig.unknown_lowbat_action must be 0 (keep holding) or 1 (land on the pad), "
+                f"got {self.unknown_lowbat_action}"
+            )
+        if integer(self.offboard_retries, "MissionConfig.offboard_retries") < 0:
+            raise ValueError(f"MissionConfig.offboard_retries must be >= 0, got {self.offboard_retries}")
+        if integer(self.danger_threshold, "MissionConfig.danger_threshold") < 1:
+            raise ValueError(f"MissionConfig.danger_threshold must be >= 1, got {self.danger_threshold}")
+        problems = cross_parameter_problems(self.parameter_values())
+        if problems:
+            raise ValueError("; ".join(f"MissionConfig {_fields_named(p)}: {p}" for p in problems))
+
+
+def _fields_named(problem: str) -> str:
+    """The fields behind the parameters a problem names, e.g. ``r_search/r_scan``."""
+    names = dict.fromkeys(_PARAM_NAME.findall(problem))
+    return "/".join(PARAM_FIELDS.get(name, name) for name in names)
+

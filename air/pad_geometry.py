@@ -1,0 +1,85 @@
+"""Where the mission's points are, relative to the pad Xc (pure; local NED metres).
+
+Xc (the pad, i.e. the camera) is known once INIT has seen the vehicle: the ``pad_position``
+parameter, or the take-off point. Heights are above the pad: ``P.d - h``. Distances to persons are
+horizontal (north/east), as in the paper.
+"""
+
+from __future__ import annotations
+
+import math
+
+from air.mission_config import MissionConfig
+from air.mission_types import Person, Point3, VehicleSnapshot
+
+
+def horizontal_distance(a: tuple[float, ...], b: tuple[float, ...]) -> float:
+    """North/east distance between two points (metres)."""
+    return math.hypot(a[0] - b[0], a[1] - b[1])
+
+
+def distance3(a: tuple[float, ...], b: tuple[float, ...]) -> float:
+    """3-D distance between two NED points (metres)."""
+    return math.sqrt((a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2 + (a[2] - b[2]) ** 2)
+
+
+def nearest_first(persons: tuple[Person, ...], point: tuple[float, ...]) -> list[tuple[float, Person]]:
+    """(horizontal distance to ``point``, person), nearest first."""
+    return sorted(((horizontal_distance((p.north, p.east), point), p) for p in persons), key=lambda x: x[0])
+
+
+class PadGeometry:
+    """The take-off, waypoint, pre-landing and retreat points around Xc."""
+
+    def __init__(self, config: MissionConfig) -> None:
+        self._config = config
+        self._centre: Point3 | None = None
+
+    @property
+    def centre(self) -> Point3 | None:
+        """Xc in local NED, or None until it is known."""
+        return self._centre
+
+    def locate(self, centre: Point3 | None) -> None:
+        """Xc is ``centre`` (INIT; None when it cannot be known: an airborne start without ``pad_position``)."""
+        self._centre = centre
+
+    def require_centre(self) -> Point3:
+        if self._centre is None:
+            raise RuntimeError("the pad position is not known yet (INIT has not seen the vehicle)")
+        return self._centre
+
+    def takeoff_point(self) -> Point3:
+        c = self.require_centre()
+        return (c[0], c[1], c[2] - self._config.takeoff_alt)
+
+    def waypoint_point(self, index: int) -> Point3:
+        c, w = self.require_centre(), self._config.waypoints[index]
+        return (c[0] + w[0], c[1] + w[1], c[2] + w[2])
+
+    def prelanding_point(self) -> Point3:
+        c = self.require_centre()
+        return (c[0], c[1], c[2] - self._config.prelanding_alt)
+
+    def retreat_point(self) -> Point3:
+        c, off = self.require_centre(), self._config.retreat_offset
+        return (c[0] + off[0], c[1] + off[1], c[2] - self._config.retreat_alt)
+
+    def prelanding_d(self) -> float:
+        """D of the pre-landing height."""
+        return self.require_centre()[2] - self._config.prelanding_alt
+
+    def floor_d(self) -> float:
+        """D of the final descent's end, below the pad's ground level."""
+        return self.require_centre()[2] + self._config.below_ground_m
+
+    def kept_altitude(self, vehicle: VehicleSnapshot) -> Point3:
+        """Where the vehicle is, but never lower than the pre-landing height."""
+        assert vehicle.position is not None
+        north, east, down = vehicle.position
+        return (north, east, min(down, self.prelanding_d()))
+
+    def reached(self, vehicle: VehicleSnapshot, point: tuple[float, ...]) -> bool:
+        """Whether the vehicle is within ``waypoint_radius`` of ``point``."""
+        assert vehicle.position is not None
+        return distance3(vehicle.position, point) <= self._config.waypoint_radius

@@ -1,0 +1,158 @@
+"""The final descent: the ramp below the ground, touchdown and disarm; people watched until touchdown (pad
+zone, spot radius, people heading for the spot); link loss and ground contact."""
+
+from __future__ import annotations
+
+from air.mission import Mission
+from air.mission_types import CommandRequest, Decision, FeedSnapshot, Setpoint, State
+from tests.mission_rig import (
+    DISARM,
+    PRELAND,
+    UNKNOWN,
+    FakeSolver,
+    Rig,
+    causes,
+    config,
+    descending_to_the_spot,
+    hovering,
+    kinds,
+    landing_on_pad,
+    nope,
+    ok,
+    people,
+)
+
+
+def test_descent_ramp_ends_below_the_ground_then_disarms() -> None:
+    m = Mission(config())
+    rig = landing_on_pad(m)
+    v = (0.0, 0.0, 0.5)
+    assert rig.step(4.25, pos=(0.0, 0.0, -0.5)).setpoint == Setpoint((0.0, 0.0, -0.5), velocity=v)
+    assert rig.step(5.25).setpoint == Setpoint((0.0, 0.0, 0.0), velocity=v)
+    assert rig.step(6.25).setpoint == Setpoint((0.0, 0.0, 0.5))
+    assert rig.step(9.0).setpoint == Setpoint((0.0, 0.0, 0.5))
+    d = rig.step(9.5, people((1.0, 0.0)), landed=1, pos=(0.0, 0.0, 0.0))
+    assert m.state is State.LANDING and d.commands == (CommandRequest(DISARM, "on the ground after landing "
+                                                                              "(attempt 1 of 6)"),)
+    assert d.setpoint == Setpoint((0.0, 0.0, 0.5)) and causes(d) == ["touchdown"]
+    m.command_result(DISARM, False, 9.75, "denied")
+    rig.step(9.75, mode=3)  # a mode change after our own touchdown is not a takeover
+    assert m.state is State.LANDING
+    assert kinds(rig.step(10.75)) == [DISARM]
+    d = rig.step(11.0, armed=False)
+    assert m.state is State.LANDED and d.setpoint is None and m.outcome == "landed"
+    assert d.events[-1].reason == "disarmed on the ground: landed"
+    assert rig.step(12.0, armed=True, mode=6) == Decision(None)
+
+
+def test_person_during_the_pad_descent_aborts_climbs_then_retreats() -> None:
+    m = Mission(config(retreat_offset=(1.0, 0.0)))
+    rig = landing_on_pad(m)
+    d = rig.step(4.0, people((2.0, 0.0)), pos=(0.125, 0.0, -0.625))
+    assert m.state is State.RETREAT and m.hover_time == 0.0
+    assert d.events[0].reason == ("person at 2.00 m within r_scan 3 m during the descent: landing aborted, "
+                                  "climbing back")
+    assert d.setpoint == Setpoint((0.125, 0.0, -1.0))
+    assert rig.step(4.5, people((2.0, 0.0)), pos=(0.125, 0.0, -0.75)).setpoint == Setpoint((0.125, 0.0, -1.0))
+    assert rig.step(5.0, people((2.0, 0.0)), pos=(0.125, 0.0, -1.0)).setpoint == Setpoint((1.0, 0.0, -2.5))
+    assert m.hover_time == 1.0
+
+
+def test_person_reaching_the_spot_during_the_descent_climbs_and_replans() -> None:
+    solver = FakeSolver(ok(-1.0, 0.0), nope(), ok(0.0, 1.0))
+    m = Mission(config(danger_margin=0.0), solver=solver)
+    rig = descending_to_the_spot(m)
+    assert m.state is State.LANDING
+    d = rig.step(19.0, people((-1.25, 0.25)), pos=(-1.0, 0.0, -0.5))
+    assert m.state is State.EMERGENCY_LANDING and m.outcome == "holding"
+    assert d.events[0].reason == ("person at 0.35 m from the spot, within 0.5 m, during the descent: "
+                                  "climbing and re-planning")
+    assert d.setpoint == Setpoint((-1.0, 0.0, -1.0))  # infeasible: climb and hover
+    rig.step(19.5, people((-1.25, 0.25)), pos=(-1.0, 0.0, -1.0))
+    d = rig.step(20.0, people((-1.25, 0.25)))
+    assert causes(d) == ["spot_chosen"] and d.setpoint == Setpoint((0.0, 1.0, -1.0))
+
+
+def _descend_towards(m: Mission, walker) -> tuple[Rig, list[Decision]]:
+    """Emergency spot (-1, 0) chosen at t=17.5, LANDING from t=18.0 at 0.5 m/s; one person whose
+    position at t is ``walker(t)``; steps every 0.125 s until the state leaves LANDING or t=19.5."""
+    rig = hovering(m)
+    rig.step(17.5, people(walker(17.5)))
+    rig.step(18.0, people(walker(18.0)), pos=(-1.0, 0.0, -1.0))
+    assert m.state is State.LANDING
+    decisions, t = [], 18.0
+    while m.state is State.LANDING and t < 19.5:
+        t += 0.125
+        decisions.append(rig.step(t, people(walker(t)), pos=(-1.0, 0.0, -1.0 + 0.5 * (t - 18.0))))
+    return rig, decisions
+
+
+def test_person_heading_for_the_spot_during_the_descent_replans_before_they_reach_it() -> None:
+    m = Mission(config(danger_margin=0.0), solver=FakeSolver(ok(-1.0, 0.0), ok(0.0, 1.0)))
+    _, decisions = _descend_towards(m, lambda t: (3.0 - 2.0 * (t - 17.5), 0.0))  # 2 m/s straight at it
+    assert m.state is State.EMERGENCY_LANDING and len(decisions) == 3  # the first step with 5 samples
+    (event,) = [e for e in decisions[-1].events if e.cause == "spot_approached"]
+    assert event.reason == ("person heading for the spot at 2.0 m/s: within 0.00 m of it before touchdown in "
+                            "1.6 s: climbing and re-planning")
+    assert event.data["predicted_distance_m"] == 0.0 and event.data["to_touchdown_s"] == 1.625
+    assert decisions[-1].setpoint == Setpoint((-1.0, 0.0, -1.0))  # climb first
+
+
+def test_person_walking_past_the_spot_does_not_stop_the_descent() -> None:
+    m = Mission(config(danger_margin=0.0), solver=FakeSolver(ok(-1.0, 0.0)))
+    _, decisions = _descend_towards(m, lambda t: (1.0, -1.0 + (t - 17.5)))  # 2 m abeam, 1 m/s eastwards
+    assert m.state is State.LANDING and len(decisions) == 12
+    assert not [e for d in decisions for e in d.events if e.cause in ("spot_approached", "spot_unsafe")]
+
+
+def test_climb_comes_before_the_new_spot() -> None:
+    solver = FakeSolver(ok(-1.0, 0.0), ok(0.0, 1.0))
+    m = Mission(config(), solver=solver)
+    rig = descending_to_the_spot(m)
+    d = rig.step(19.0, people((-1.25, 0.0)), pos=(-1.0, 0.0, -0.5))
+    assert m.target_spot == (0.0, 1.0) and d.setpoint == Setpoint((-1.0, 0.0, -1.0))
+    assert rig.step(19.5, people((-1.25, 0.0)), pos=(-1.0, 0.0, -1.0)).setpoint == Setpoint((0.0, 1.0, -1.0))
+
+
+def test_unknown_feed_during_the_descent_stops_and_holds_above_the_target() -> None:
+    m = Mission(config())
+    rig = landing_on_pad(m)
+    d = rig.step(4.0, UNKNOWN, pos=(0.0, 0.0, -0.625))
+    assert m.state is State.HOLD and d.setpoint == Setpoint(PRELAND)
+    assert d.events[0].reason == ("pad feed unknown (stale (0.8 s old)) during the descent: stopping, climbing to the "
+                                  "pre-landing height and holding")
+    assert rig.step(4.5).events[0].reason == "pad feed known again: resuming PRELANDING"
+
+
+def test_px4_link_loss_during_a_descent_stops_it_where_it_had_got_to() -> None:
+    m = Mission(config(), solver=FakeSolver(ok(-1.0, 0.0)))
+    rig = descending_to_the_spot(m)
+    ramp = rig.step(19.0, people((1.0, 0.0)), pos=(-1.0, 0.0, -0.5)).setpoint
+    assert ramp == Setpoint((-1.0, 0.0, -0.5), velocity=(0.0, 0.0, 0.5))
+    d = rig.step(19.5, people((1.0, 0.0)), connected=False)
+    assert causes(d) == ["px4_link_lost"] and d.setpoint == Setpoint((-1.0, 0.0, -0.5))  # no feed-forward
+    assert rig.step(20.0, people((1.0, 0.0))).setpoint == Setpoint((-1.0, 0.0, -0.5))
+    assert m.state is State.LANDING
+    d = rig.step(20.5, people((1.0, 0.0)), connected=True, pos=(-1.0, 0.0, -0.375))
+    assert causes(d) == ["px4_link_back"]  # the ramp restarts where the vehicle is, not 1.5 s ahead
+    assert d.setpoint == Setpoint((-1.0, 0.0, -0.375), velocity=(0.0, 0.0, 0.5))
+
+
+def test_a_descent_in_ground_contact_is_committed() -> None:
+    m = Mission(config(), solver=FakeSolver(ok(-1.0, 0.0)))
+    rig = descending_to_the_spot(m)
+    unknown = FeedSnapshot(False, "stale (0.6 s old)")
+    d = rig.step(19.875, unknown, pos=(-1.0, 0.0, -0.0625), vel=(0.0, 0.0, 0.03125))  # stopped by the ground
+    assert m.state is State.LANDING and d.setpoint.velocity == (0.0, 0.0, 0.5)
+    rig.step(19.9375, people((-1.25, 0.0)))  # someone at the spot: too late to climb out
+    assert m.state is State.LANDING
+    d = rig.step(20.0, unknown, vel=(0.0, 0.0, 0.5))  # still moving down: in the air (the estimate is low)
+    assert m.state is State.HOLD and causes(d) == ["feed_unknown"]
+
+
+def test_no_ground_contact_in_the_first_second_of_a_descent() -> None:
+    m = Mission(config(), solver=FakeSolver(ok(-1.0, 0.0)))
+    rig = descending_to_the_spot(m)
+    assert m.state is State.LANDING
+    d = rig.step(18.5, FeedSnapshot(False, "no pad status"), pos=(-1.0, 0.0, -0.375))  # estimate low, at rest
+    assert m.state is State.HOLD and causes(d) == ["feed_unknown"]
