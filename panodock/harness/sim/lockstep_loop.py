@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from air.companion import mission_config
+from air.mission_config import MissionConfig
 from air.mission_types import Setpoint
 from air.pad_feed import PadStatus, judge_feed
 from air.parameters import AIR_PARAMS
@@ -132,7 +132,8 @@ class _Run:
                  world: PadWorld, perceive: Perceive) -> None:
         self.scenario, self.record, self.world = scenario, record, world
         self.values = values = AIR_PARAMS.defaults() | scenario.params
-        self.mission = mission_factory(mission_config(values, pad_position=PAD, waypoints=scenario.waypoints))
+        self.mission = mission_factory(MissionConfig.from_params(values, pad_position=PAD,
+                                                                  waypoints=scenario.waypoints))
         self.model = Px4Model(seed=seed, physics_dt=PHYSICS_DT)
         self.model.set_battery(scenario.battery)
         self.ports = ModelPorts(self.model)
