@@ -9,8 +9,8 @@ they hand it:
   timeout_s)`` returning a pending command whose ``result`` (a
   :class:`~air.px4_protocol.CommandResult`) is None until PX4 has answered or the timeout passed;
 * ``feed``: ``snapshot(now) -> FeedSnapshot`` (judged by :func:`air.pad_feed.judge_feed`);
-* ``setpoints``: an object whose ``setpoint`` attribute is set to the FSM's setpoint each tick
-  (streamed at the setpoint rate by the carrier; None = send nothing).
+* ``setpoints``: an object whose ``setpoint`` attribute is set to the FSM's setpoint each tick,
+  before its commands go out (the carrier streams it at the setpoint rate; None = send nothing).
 
 A result is handed to the FSM as soon as the shell sees it: at the start of a tick (an answer that
 came in since the last one), or right after the command was sent (a vehicle that answers at once).
@@ -59,9 +59,11 @@ class MissionShell:
     def tick(self, now: float) -> Decision:
         vehicle = self.last_vehicle = self.vehicle.snapshot(now)
         feed = self.feed.snapshot(now)
-        for kind in [k for k, pending in self._pending.items() if pending.result is not None]:
-            self._report(kind, now)
+        for kind, pending in list(self._pending.items()):
+            if pending.result is not None:
+                self._report(kind, now)
         decision = self.mission.step(vehicle, feed)
+        self.setpoints.setpoint = decision.setpoint
         for request in decision.commands:
             command, params = MAV_COMMANDS[request.kind]
             self._pending[request.kind] = self.vehicle.submit_command(command, params,
@@ -70,7 +72,6 @@ class MissionShell:
                 self.log.write({"t": now, "event": "command", "kind": request.kind.value, "reason": request.reason})
             if self._pending[request.kind].result is not None:
                 self._report(request.kind, now)
-        self.setpoints.setpoint = decision.setpoint
         if self.log is not None:
             for event in decision.events:
                 self.log.write({"event": "transition", **event.to_json_dict()})

@@ -5,8 +5,8 @@ PX4 model through a pad world, wired directly on simulated time (for Monte Carlo
 Only the carriers differ from the socket closed loop: the vehicle port reads PX4's telemetry
 values off the model (made a VehicleSnapshot by :func:`air.px4_protocol.vehicle_snapshot`) and
 has the model answer each command at once; the feed port holds the pad's newest frame (quantized
-like the dialect does) and status, judged by the same ``judge_feed``; the setpoint port hands each
-tick's setpoint to the model (the tick rate is the setpoint rate).
+like the dialect does) and status, judged by the same ``judge_feed``; the setpoint port sends each
+tick's setpoint to the model after the tick (the tick rate is the setpoint rate).
 
 The world (``world_factory``, today's :class:`PadWorld` by default) and what the pad perceives of
 it (``perception``, the world's own error model by default) are parameters; the clock is the
@@ -63,11 +63,14 @@ class _Answered:
 
 
 class ModelPorts:
-    """The simulated PX4 model as the shell's vehicle and setpoint ports, at time ``t``."""
+    """The simulated PX4 model as the shell's vehicle and setpoint ports, at time ``t``: commands
+    are answered at once; the tick's setpoint is sent by :meth:`stream` after the tick (as the
+    companion's setpoint thread sends it after the tick thread has set it)."""
 
     def __init__(self, model: Px4Model) -> None:
         self.model = model
         self.t = 0.0
+        self.setpoint: Setpoint | None = None
 
     def snapshot(self, now: float):
         m = self.model
@@ -81,14 +84,9 @@ class ModelPorts:
                                             source_component=AIR_COMPONENT_ID)
         return _Answered(command_result(command, result))
 
-    @property
-    def setpoint(self) -> None:
-        return None  # handed to the model at once, not kept
-
-    @setpoint.setter
-    def setpoint(self, value: Setpoint | None) -> None:
-        if value is not None:
-            self.model.set_position_target(self.t, *setpoint_fields(value))
+    def stream(self) -> None:
+        if self.setpoint is not None:
+            self.model.set_position_target(self.t, *setpoint_fields(self.setpoint))
 
 
 class PadFrames:
@@ -176,6 +174,7 @@ class _Run:
         """One tick of the air unit; True once the mission has ended."""
         self.ports.t = t
         self.shell.tick(t)
+        self.ports.stream()  # the tick rate is the setpoint rate
         state = self.mission.state.value
         self.world.note_state(state, t)
         if state != self.states[-1]:
