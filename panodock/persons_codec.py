@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 from panodock.dialect import MAX_PARTS, PERSONS_PER_PART, mavlink
@@ -183,8 +183,3 @@ def frame_sizes(persons_counts: Iterable[int], *, signed: bool = True) -> dict[i
             for k in range(n)))
         sizes[n] = sum(len(m.pack(link)) for m in encode_frame(frame))
     return sizes
-
-
-def persons_from(values: Sequence[tuple[float, float]]) -> tuple[PadPerson, ...]:
-    """Convenience: persons from (north, east) pairs, confidence 1, track ids 1..n."""
-    return tuple(PadPerson(n, e, 1.0, i + 1) for i, (n, e) in enumerate(values))

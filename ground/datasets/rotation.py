@@ -21,8 +21,6 @@ from numpy.typing import NDArray
 from ground.datasets.outlines import Polygon, outline_bounds
 from ground.datasets.records import Box, ImageRecord, ObjectLabel
 
-PAPER_ANGLES = (90.0, 180.0, 270.0)
-
 
 def _centre(record: ImageRecord, centre: tuple[float, float] | None) -> tuple[float, float]:
     if centre is not None:

@@ -222,12 +222,3 @@ class Detector:
     def detect(self, image: NDArray[np.uint8], **kwargs: float) -> list[Detection]:
         """Detections in one BGR ``(H, W, 3)`` uint8 image, in its pixels."""
         return self.detect_batch([image], **kwargs)[0]
-
-
-def available_backends() -> dict[str, bool]:
-    """Which runtimes import here (without building anything)."""
-    import importlib.util
-
-    return {"torch": importlib.util.find_spec("torch") is not None,
-            "onnx": importlib.util.find_spec("onnxruntime") is not None,
-            "tensorrt": importlib.util.find_spec("tensorrt") is not None}

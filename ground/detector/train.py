@@ -14,7 +14,7 @@ import json
 import math
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
@@ -280,8 +280,3 @@ def _train(cfg: TrainConfig, *, resume: bool, on_step: Callable[[int, float], No
     except ImportError:
         pass
     return TrainResult(tuple(history), weights, last, step)
-
-
-def with_overrides(cfg: TrainConfig, **changes: Any) -> TrainConfig:
-    """A copy of ``cfg`` with some fields changed (validated again)."""
-    return replace(cfg, **changes)

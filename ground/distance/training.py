@@ -9,7 +9,6 @@ rotation-invariant fisheye features and the geometric height-prior estimate.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Any
@@ -195,10 +194,3 @@ def comparison_table(comparison: Comparison) -> str:
         lines.append(f"| {r.method} | {r.feature_set} | {r.hyperparameters} | {m.mae:.3f} | {m.medae:.3f} | "
                      f"{m.maxerr:.3f} | {m.expvar:.3f} | {100 * m.safe_accuracy:.1f} % |")
     return "\n".join(lines)
-
-
-def best_row(comparison: Comparison, feature_set: str) -> ComparisonRow:
-    rows = [r for r in comparison.rows if r.method == "XGBoost" and r.feature_set == feature_set]
-    if not rows:
-        raise ValueError(f"no XGBoost row for feature set {feature_set!r}")
-    return min(rows, key=lambda r: r.metrics.mae if math.isfinite(r.metrics.mae) else math.inf)

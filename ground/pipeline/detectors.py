@@ -90,10 +90,6 @@ class YoloDetector:
         found = self.inner.detect(np.ascontiguousarray(image), **kwargs)
         return [DetectedBox(d.x1 + ox, d.y1 + oy, d.x2 + ox, d.y2 + oy, float(d.score)) for d in found]
 
-    def forward_only(self, image: NDArray[np.uint8]) -> Any:
-        """The raw detector call on an image (benchmarks compare the pipeline with this)."""
-        return self.inner.detect(image)
-
 
 class OracleDetector:
     """Boxes from a synthetic frame's labels: each visible person detected, minus misses, plus noise.

@@ -13,8 +13,6 @@ import math
 from pathlib import Path
 from typing import Protocol
 
-import numpy as np
-
 from ground.pipeline.types import CameraFrame
 from panodock.clock import Clock, RealClock
 from panodock.fisheye import FisheyeCamera
@@ -214,8 +212,3 @@ def open_source(spec: str, *, clock: Clock | None = None, realtime: bool = True,
     if spec.isdigit() or spec.startswith(("/dev/", "rtsp://", "rtsps://", "http://", "https://")) or Path(spec).is_file():
         return OpenCVSource(spec, clock=clock, realtime=realtime, size=size)
     raise SourceError(f"unknown camera source {spec!r}: not synthetic[:SEED], a folder, a file, a URL or a device")
-
-
-def blank_frame(size: tuple[int, int]) -> np.ndarray:
-    """A black BGR frame (for warm-up calls)."""
-    return np.zeros((size[1], size[0], 3), np.uint8)
