@@ -6,8 +6,8 @@ import pytest
 
 torch = pytest.importorskip("torch")
 
+from ground.detector.model.model import build_model  # noqa: E402
 from panodock.harness.bench.detector import _timed, conv_gflops  # noqa: E402
-from ground.detector.model import build_model  # noqa: E402
 
 torch.set_num_threads(1)
 

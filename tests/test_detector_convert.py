@@ -10,12 +10,13 @@ import pytest
 
 torch = pytest.importorskip("torch")
 
-from ground.detector import convert  # noqa: E402
-from ground.detector.convert import (WeightsError, infer_layout, load_weights, model_for_state_dict,  # noqa: E402
-                                     read_official_checkpoint, read_state_file, save_weights, select_classes)
-from ground.detector.head import DetectHead  # noqa: E402
-from ground.detector.layers import SPPCSPC, Concat, Conv, ImplicitAdd, ImplicitMul, MaxPool, RepConv  # noqa: E402
-from ground.detector.model import YoloModel, build_model  # noqa: E402
+from ground.detector.model import convert  # noqa: E402
+from ground.detector.model.convert import (WeightsError, infer_layout, load_weights,  # noqa: E402
+                                           model_for_state_dict, read_official_checkpoint, read_state_file,
+                                           save_weights, select_classes)
+from ground.detector.model.head import DetectHead  # noqa: E402
+from ground.detector.model.layers import SPPCSPC, Concat, Conv, ImplicitAdd, ImplicitMul, MaxPool, RepConv  # noqa: E402
+from ground.detector.model.model import YoloModel, build_model  # noqa: E402
 
 torch.set_num_threads(1)
 

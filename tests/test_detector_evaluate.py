@@ -11,8 +11,9 @@ import pytest
 pytest.importorskip("pycocotools")
 
 from ground.datasets.records import Box, ImageRecord, ObjectLabel  # noqa: E402
-from ground.detector.evaluate import (FAR_UPPER, NEAR_AREA, APSet, EvalReport, SetResult, coco_ap,  # noqa: E402
-                                      coco_ground_truth, evaluate, format_table, is_near, recall_at_threshold)
+from ground.detector.evaluation.evaluate import (FAR_UPPER, NEAR_AREA, APSet, EvalReport,  # noqa: E402
+                                                 SetResult, coco_ap, coco_ground_truth, evaluate,
+                                                 format_table, is_near, recall_at_threshold)
 
 
 def test_near_is_the_larger_boxes():

@@ -6,8 +6,8 @@ import pytest
 
 torch = pytest.importorskip("torch")
 
-from ground.detector.layers import Conv, RepConv, fuse_conv_bn  # noqa: E402
-from ground.detector.model import build_model  # noqa: E402
+from ground.detector.model.layers import Conv, RepConv, fuse_conv_bn  # noqa: E402
+from ground.detector.model.model import build_model  # noqa: E402
 
 torch.set_num_threads(1)
 

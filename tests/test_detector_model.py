@@ -8,8 +8,8 @@ import pytest
 
 torch = pytest.importorskip("torch")
 
-from ground.detector.config import YOLOV7, YOLOV7_TINY, config_by_name  # noqa: E402
-from ground.detector.model import build_model  # noqa: E402
+from ground.detector.model.config import YOLOV7, YOLOV7_TINY, config_by_name  # noqa: E402
+from ground.detector.model.model import build_model  # noqa: E402
 
 torch.set_num_threads(1)
 

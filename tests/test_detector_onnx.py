@@ -14,9 +14,9 @@ torch = pytest.importorskip("torch")
 pytest.importorskip("onnxruntime")
 pytest.importorskip("onnx")
 
-from ground.detector.backends import Detector, OnnxBackend, TorchBackend  # noqa: E402
-from ground.detector.export import check_parity, export_onnx  # noqa: E402
-from ground.detector.model import build_model  # noqa: E402
+from ground.detector.inference.backends import Detector, OnnxBackend, TorchBackend  # noqa: E402
+from ground.detector.inference.export import check_parity, export_onnx  # noqa: E402
+from ground.detector.model.model import build_model  # noqa: E402
 
 torch.set_num_threads(1)
 ROOT = Path(__file__).resolve().parents[1]
@@ -56,7 +56,7 @@ _NO_TORCH = """
 import json, sys
 sys.modules["torch"] = None  # any 'import torch' now fails
 import numpy as np
-from ground.detector.backends import Detector, OnnxBackend
+from ground.detector.inference.backends import Detector, OnnxBackend
 img = np.random.default_rng(0).integers(0, 255, (48, 80, 3), dtype=np.uint8)
 dets = Detector(OnnxBackend(sys.argv[1]), conf_threshold=0.3).detect(img)
 try:
@@ -68,7 +68,7 @@ except ImportError:
 import cv2
 from pathlib import Path
 from ground.datasets.records import Box, ImageRecord, ObjectLabel
-from ground.detector.evaluate import detector_predictor, evaluate
+from ground.detector.evaluation.evaluate import detector_predictor, evaluate
 Path(sys.argv[2], "0.png").write_bytes(cv2.imencode(".png", img)[1].tobytes())
 rec = ImageRecord("0.png", 80, 48, (ObjectLabel(Box(0.5, 0.5, 0.3, 0.4)),))
 det = Detector(OnnxBackend(sys.argv[1]), conf_threshold=0.3)
@@ -95,7 +95,7 @@ def test_onnx_inference_and_evaluation_without_torch(exported, tmp_path):
 def test_export_cli_and_dynamic_shapes(tmp_path):
     from panodock.harness.cli import main
 
-    from ground.detector.convert import save_weights
+    from ground.detector.model.convert import save_weights
 
     torch.manual_seed(1)
     model = build_model("yolov7-tiny", num_classes=1)
@@ -112,7 +112,7 @@ def test_export_cli_and_dynamic_shapes(tmp_path):
 def test_fp16_weight_storage_halves_the_file_and_keeps_outputs(exported, tmp_path):
     import shutil
 
-    from ground.detector.export import store_weights_as_fp16
+    from ground.detector.inference.export import store_weights_as_fp16
 
     model, path = exported
     small = tmp_path / "small.onnx"
@@ -124,7 +124,7 @@ def test_fp16_weight_storage_halves_the_file_and_keeps_outputs(exported, tmp_pat
 
 
 def test_unavailable_backends_say_so(tmp_path):
-    from ground.detector.backends import BackendUnavailable, TensorRTBackend
+    from ground.detector.inference.backends import BackendUnavailable, TensorRTBackend
 
     import importlib.util
 

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ground.detector.backends import Detector
-from ground.detector.letterbox import fit, letterbox, to_tensor_layout
-from ground.detector.nms import batched_nms, iou_matrix, nms, xywh_to_xyxy, xyxy_to_xywh
-from ground.detector.postprocess import Detection, filter_predictions
+from ground.detector.inference.backends import Detector
+from ground.detector.inference.letterbox import fit, letterbox, to_tensor_layout
+from ground.detector.inference.nms import batched_nms, iou_matrix, nms, xywh_to_xyxy, xyxy_to_xywh
+from ground.detector.inference.postprocess import Detection, filter_predictions
 
 
 def test_iou_matrix_exact():

@@ -17,7 +17,7 @@ pytestmark = pytest.mark.skipif(not PTH.is_file(), reason="shipped weights not p
 
 def test_shipped_weights_load_and_describe_themselves():
     pytest.importorskip("torch")
-    from ground.detector.convert import load_weights, read_weights_meta
+    from ground.detector.model.convert import load_weights, read_weights_meta
 
     meta = read_weights_meta(PTH)
     assert (meta["config"], meta["num_classes"], meta["names"], meta["image_size"]) == ("yolov7-tiny", 1, ["person"], 320)
@@ -32,8 +32,8 @@ def test_shipped_weights_load_and_describe_themselves():
 def test_shipped_onnx_agrees_with_the_torch_weights():
     pytest.importorskip("torch")
     pytest.importorskip("onnxruntime")
-    from ground.detector.backends import Detector, OnnxBackend, TorchBackend
-    from ground.detector.convert import load_weights
+    from ground.detector.inference.backends import Detector, OnnxBackend, TorchBackend
+    from ground.detector.model.convert import load_weights
 
     img = np.random.default_rng(0).integers(0, 255, (240, 320, 3), dtype=np.uint8)
     onnx = OnnxBackend(ONNX, threads=1)

@@ -11,15 +11,15 @@ import pytest
 torch = pytest.importorskip("torch")
 
 from ground.datasets.records import Box, ImageRecord, ObjectLabel  # noqa: E402
-from ground.detector.augment import (AugmentConfig, multi_resolution_size, random_flips, random_hsv,  # noqa: E402
-                                     random_rotation, record_labels)
-from ground.detector.backends import Detector, TorchBackend  # noqa: E402
-from ground.detector.convert import load_weights  # noqa: E402
-from ground.detector.dataset import DetectionDataset, collate, load_split  # noqa: E402
-from ground.detector.loss import LossWeights, YoloV7Loss  # noqa: E402
-from ground.detector.model import build_model  # noqa: E402
-from ground.detector.nms import iou_matrix  # noqa: E402
-from ground.detector.train import TrainConfig, train  # noqa: E402
+from ground.detector.inference.backends import Detector, TorchBackend  # noqa: E402
+from ground.detector.inference.nms import iou_matrix  # noqa: E402
+from ground.detector.model.convert import load_weights  # noqa: E402
+from ground.detector.model.model import build_model  # noqa: E402
+from ground.detector.training.augment import (AugmentConfig, multi_resolution_size,  # noqa: E402
+                                              random_flips, random_hsv, random_rotation, record_labels)
+from ground.detector.training.dataset import DetectionDataset, collate, load_split  # noqa: E402
+from ground.detector.training.loss import LossWeights, YoloV7Loss  # noqa: E402
+from ground.detector.training.train import TrainConfig, train  # noqa: E402
 
 torch.set_num_threads(1)
 SIZE = 64
@@ -205,7 +205,7 @@ def test_a_model_trained_for_seconds_finds_an_obvious_person(tmp_path):
 
 
 def test_fine_tuning_from_coco_layout_weights_keeps_the_person_class(tmp_path):
-    from ground.detector.convert import save_weights
+    from ground.detector.model.convert import save_weights
 
     _write_dataset(tmp_path / "data", 2)
     torch.manual_seed(7)

@@ -24,8 +24,8 @@ def _ground(*args: str, timeout: float = 60.0) -> subprocess.CompletedProcess:
 
 
 def test_yolo_detector_runs_through_the_pipeline_protocol(tmp_path):
-    from ground.detector.convert import save_weights
-    from ground.detector.model import build_model
+    from ground.detector.model.convert import save_weights
+    from ground.detector.model.model import build_model
 
     weights = save_weights(build_model("yolov7-tiny", num_classes=1), tmp_path / "tiny.pt")
     det = build_yolo_detector(weights, backend="torch", input_size=160, camera=FisheyeCamera.centred(320, 240))

@@ -1,6 +1,6 @@
 """Detectors the pipeline can use: the YOLOv7 network through a backend, and an oracle.
 
-- :class:`YoloDetector` adapts :class:`ground.detector.backends.Detector` (torch, ONNX Runtime or
+- :class:`YoloDetector` adapts :class:`ground.detector.inference.backends.Detector` (torch, ONNX Runtime or
   TensorRT) to the pipeline: it crops the frame to the fisheye circle's square first (a wide sensor
   with a round image wastes most of a letterbox otherwise), blacks out what lies outside the circle,
   and maps the boxes back to the full frame.
@@ -70,7 +70,7 @@ class CircleCrop:
 
 
 class YoloDetector:
-    """A :class:`ground.detector.backends.Detector` behind the pipeline's detector protocol."""
+    """A :class:`ground.detector.inference.backends.Detector` behind the pipeline's detector protocol."""
 
     def __init__(self, inner: Any, *, crop: CircleCrop | None = None, name: str = "yolo") -> None:
         self.inner = inner
@@ -148,7 +148,7 @@ def build_yolo_detector(weights: str | Path, *, backend: str = "onnx", input_siz
     if not path.is_file():
         raise DetectorUnavailable(f"{path}: no such detector weights file")
     try:
-        from ground.detector import backends as bk
+        from ground.detector.inference import backends as bk
     except ImportError as exc:
         raise DetectorUnavailable(f"the detector package cannot be imported: {exc}") from exc
     try:
@@ -157,7 +157,7 @@ def build_yolo_detector(weights: str | Path, *, backend: str = "onnx", input_siz
                 raise DetectorUnavailable("an .onnx file runs on the onnx or tensorrt backend, not torch")
             runtime = bk.TensorRTBackend(path) if backend == "tensorrt" else bk.OnnxBackend(path, threads=threads)
         elif path.suffix in WEIGHT_SUFFIXES:
-            from ground.detector.convert import load_weights
+            from ground.detector.model.convert import load_weights
 
             model = load_weights(path)
             if backend == "torch":
@@ -177,7 +177,7 @@ def build_yolo_detector(weights: str | Path, *, backend: str = "onnx", input_siz
 
 
 def _exported(model: Any, input_size: int, backend: str, bk: Any, threads: int | None) -> Any:
-    from ground.detector.export import export_onnx
+    from ground.detector.inference.export import export_onnx
 
     folder = Path(tempfile.mkdtemp(prefix="panodock-onnx-"))
     onnx_path = export_onnx(model, folder / "detector.onnx", image_size=input_size)

@@ -68,9 +68,9 @@ def conv_gflops(model: Any, size: int) -> float:
 def bench_model(name: str, *, threads: int, quick: bool, seed: int) -> dict[str, Any]:
     import torch
 
-    from ground.detector.backends import OnnxBackend, TorchBackend
-    from ground.detector.export import export_onnx, fused_copy
-    from ground.detector.model import build_model
+    from ground.detector.inference.backends import OnnxBackend, TorchBackend
+    from ground.detector.inference.export import export_onnx, fused_copy
+    from ground.detector.model.model import build_model
 
     torch.manual_seed(seed)
     torch.set_num_threads(threads)

@@ -73,9 +73,9 @@ def _raw_for(yolo: Any, frames: list[CameraFrame], seconds: float) -> tuple[int,
 
 def run(args: argparse.Namespace) -> dict[str, Any]:
     from ground.broadcaster import PadBroadcaster
-    from ground.detector.backends import Detector, OnnxBackend
-    from ground.detector.export import export_onnx
-    from ground.detector.model import build_model
+    from ground.detector.inference.backends import Detector, OnnxBackend
+    from ground.detector.inference.export import export_onnx
+    from ground.detector.model.model import build_model
     from ground.distance import load_default_model
     from ground.parameters import GROUND_COMPONENT_ID, GROUND_PARAMS
     from ground.pipeline.detectors import CircleCrop, YoloDetector

@@ -10,12 +10,12 @@ import argparse
 import importlib
 
 GROUPS = {
-    "train": ("train a ground-unit model", {"detector": "ground.detector.train_cli",
+    "train": ("train a ground-unit model", {"detector": "ground.detector.training.train_cli",
                                             "distance": "ground.distance.train_cli"}),
-    "eval": ("evaluate a ground-unit model", {"detector": "ground.detector.eval_cli",
+    "eval": ("evaluate a ground-unit model", {"detector": "ground.detector.evaluation.eval_cli",
                                               "distance": "ground.distance.eval_cli",
                                               "localization": "ground.localization_eval_cli"}),
-    "export": ("export a model for deployment", {"onnx": "ground.detector.export_cli"}),
+    "export": ("export a model for deployment", {"onnx": "ground.detector.inference.export_cli"}),
 }
 
 

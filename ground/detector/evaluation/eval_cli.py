@@ -32,11 +32,11 @@ def run(args: argparse.Namespace) -> int:
     import json
     from pathlib import Path
 
+    from ground.detector.evaluation.evaluate import ROTATIONS, detector_predictor, evaluate
+    from ground.detector.inference.backends import Detector, OnnxBackend, TorchBackend
+    from ground.detector.model.convert import WeightsError, load_weights
+    from ground.detector.training.dataset import load_split
     from panodock.errors import CliError
-    from ground.detector.backends import Detector, OnnxBackend, TorchBackend
-    from ground.detector.convert import WeightsError, load_weights
-    from ground.detector.dataset import load_split
-    from ground.detector.evaluate import ROTATIONS, detector_predictor, evaluate
 
     try:
         data = load_split(args.data, args.split)
@@ -64,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
         meta = {"weights": str(args.weights), "data": str(args.data), "split": args.split, "image_size": args.img}
         Path(args.json_out).write_text(json.dumps({**meta, **report.to_dict()}, indent=2))
     if args.plots:
-        from ground.detector.plots import plot_pr_curves
+        from ground.detector.evaluation.plots import plot_pr_curves
 
         for set_name, cur in curves.items():
             if cur:

@@ -2,7 +2,7 @@
 
 SGD with Nesterov momentum (or AdamW), warm-up then a cosine schedule, weight decay on
 convolution weights only, the YOLOv7 loss, multi-resolution batches (``±50 %`` of the base size)
-and the rotational / photometric / geometric augmentations of :mod:`ground.detector.augment`.
+and the rotational / photometric / geometric augmentations of :mod:`ground.detector.training.augment`.
 On CUDA: mixed precision (AMP). EMA of the weights everywhere unless turned off. After every epoch
 ``last.pt`` (everything needed to resume) is written; at the end ``weights.pth`` (the EMA weights,
 fp16), ``history.json`` and ``loss.png``. The same seed and data give the same run on CPU.
@@ -22,12 +22,12 @@ import numpy as np
 import torch
 from torch import nn
 
-from ground.detector.augment import AugmentConfig, multi_resolution_size
-from ground.detector.convert import load_weights, model_for_state_dict, save_weights, with_identity_implicit
-from ground.detector.dataset import DetectionDataset, collate, load_split
-from ground.detector.ema import ModelEMA
-from ground.detector.loss import LossWeights, YoloV7Loss
-from ground.detector.model import YoloModel, build_model
+from ground.detector.model.convert import load_weights, model_for_state_dict, save_weights, with_identity_implicit
+from ground.detector.model.model import YoloModel, build_model
+from ground.detector.training.augment import AugmentConfig, multi_resolution_size
+from ground.detector.training.dataset import DetectionDataset, collate, load_split
+from ground.detector.training.ema import ModelEMA
+from ground.detector.training.loss import LossWeights, YoloV7Loss
 
 
 @dataclass(frozen=True)
@@ -274,7 +274,7 @@ def _train(cfg: TrainConfig, *, resume: bool, on_step: Callable[[int, float], No
                            extra={"epochs": len(history), "steps": step, "seed": cfg.seed})
     (out / "history.json").write_text(json.dumps({"config": _config_json(cfg), "history": history}, indent=2))
     try:
-        from ground.detector.plots import plot_losses
+        from ground.detector.evaluation.plots import plot_losses
 
         plot_losses(history, out / "loss.png")
     except ImportError:

@@ -12,7 +12,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from ground.detector.layers import ImplicitAdd, ImplicitMul
+from ground.detector.model.layers import ImplicitAdd, ImplicitMul
 
 
 class DetectHead(nn.Module):

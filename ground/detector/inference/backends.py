@@ -16,8 +16,8 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from ground.detector.letterbox import letterbox, to_tensor_layout
-from ground.detector.postprocess import Detection, filter_predictions, to_detections
+from ground.detector.inference.letterbox import letterbox, to_tensor_layout
+from ground.detector.inference.postprocess import Detection, filter_predictions, to_detections
 
 
 class BackendUnavailable(RuntimeError):

@@ -21,9 +21,9 @@ from numpy.typing import NDArray
 from ground.datasets.coco import read_coco
 from ground.datasets.records import Dataset, ImageRecord
 from ground.datasets.yolo import read_yolo
-from ground.detector.augment import (AugmentConfig, clip_labels, random_affine, random_flips, random_hsv,
-                                     random_rotation, record_labels)
-from ground.detector.letterbox import letterbox
+from ground.detector.inference.letterbox import letterbox
+from ground.detector.training.augment import (AugmentConfig, clip_labels, random_affine, random_flips,
+                                              random_hsv, random_rotation, record_labels)
 
 
 def load_split(source: str | Path, split: str) -> Dataset:

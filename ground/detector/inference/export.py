@@ -3,7 +3,7 @@
 The exported graph takes ``images`` (RGB ``(N, 3, H, W)`` float32 in ``[0, 1]``) and returns
 ``predictions`` ``(N, candidates, 5 + classes)``: centre x, centre y, width, height in input
 pixels, objectness and class probabilities; NMS stays outside the graph (numpy, see
-:mod:`ground.detector.nms`) so that the same post-processing serves every backend.
+:mod:`ground.detector.inference.nms`) so that the same post-processing serves every backend.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from ground.detector.model import YoloModel
+from ground.detector.model.model import YoloModel
 
 DEFAULT_OPSET = 17
 

@@ -36,9 +36,9 @@ import numpy as np
 import torch
 from torch import nn
 
-from ground.detector.config import CONFIGS
-from ground.detector.layers import Conv
-from ground.detector.model import ModelInfo, YoloModel, build_model
+from ground.detector.model.config import CONFIGS
+from ground.detector.model.layers import Conv
+from ground.detector.model.model import ModelInfo, YoloModel, build_model
 
 
 class WeightsError(ValueError):
@@ -230,7 +230,7 @@ def infer_layout(sd: Mapping[str, torch.Tensor]) -> ModelInfo:
 
 def _width_from(channels: int, full: int) -> float:
     """The width multiple that turns ``full`` channels into ``channels`` (tried in 1/64 steps)."""
-    from ground.detector.model import scaled_channels
+    from ground.detector.model.model import scaled_channels
 
     for k in range(1, 257):
         if scaled_channels(full, k / 64) == channels:

@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ground.datasets.records import ImageRecord
-from ground.detector.nms import iou_matrix
+from ground.detector.inference.nms import iou_matrix
 
 NEAR_AREA = 0.0135
 FAR_UPPER = float(np.nextafter(NEAR_AREA, 0.0))  # far is strictly below the threshold
@@ -220,7 +220,7 @@ def evaluate(predict: Predictor, records: Sequence[ImageRecord], root: str, name
     from tqdm import tqdm
 
     from ground.datasets.rotation import rotate_sample
-    from ground.detector.dataset import read_image
+    from ground.detector.training.dataset import read_image
 
     if not records:
         raise ValueError("no test images")
@@ -248,8 +248,8 @@ def evaluate(predict: Predictor, records: Sequence[ImageRecord], root: str, name
 
 
 def detector_predictor(detector: Any, *, eval_conf: float = 0.001, eval_iou: float = 0.65) -> Predictor:
-    """A :data:`Predictor` from a :class:`~ground.detector.backends.Detector` (one forward pass)."""
-    from ground.detector.postprocess import filter_predictions
+    """A :data:`Predictor` from a :class:`~ground.detector.inference.backends.Detector` (one forward pass)."""
+    from ground.detector.inference.postprocess import filter_predictions
 
     def predict(images: list[NDArray[np.uint8]]) -> list[tuple[Rows, Rows]]:
         pred, lbs = detector.raw(images)

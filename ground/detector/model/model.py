@@ -15,9 +15,9 @@ from typing import Literal
 import torch
 from torch import nn
 
-from ground.detector.config import DetectorConfig, LayerSpec, config_by_name
-from ground.detector.head import DetectHead
-from ground.detector.layers import SPPCSPC, Concat, Conv, MaxPool, RepConv
+from ground.detector.model.config import DetectorConfig, LayerSpec, config_by_name
+from ground.detector.model.head import DetectHead
+from ground.detector.model.layers import SPPCSPC, Concat, Conv, MaxPool, RepConv
 
 Layout = Literal["training", "deploy"]
 LAYOUTS: tuple[str, ...] = ("training", "deploy")

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import torch
 from torch import nn
 
-from ground.detector.head import DetectHead
+from ground.detector.model.head import DetectHead
 
 
 @dataclass(frozen=True)

@@ -13,8 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ground.detector.letterbox import Letterbox
-from ground.detector.nms import batched_nms, xywh_to_xyxy
+from ground.detector.inference.letterbox import Letterbox
+from ground.detector.inference.nms import batched_nms, xywh_to_xyxy
 
 MAX_WH = 7680.0  # boxes wider or taller than this (input pixels) are nonsense
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from ground.detector.config import Activation
+from ground.detector.model.config import Activation
 
 BN_EPS = 1e-3       # the official networks' batch-norm epsilon
 BN_MOMENTUM = 0.03

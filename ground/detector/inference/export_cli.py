@@ -1,7 +1,7 @@
 """Export detector weights to ONNX (fused for inference) and check it against torch.
 
 The exported file runs with onnxruntime and numpy alone (no torch), e.g. through
-``ground.detector.backends.OnnxBackend``; TensorRT engines are built from it on the target.
+``ground.detector.inference.backends.OnnxBackend``; TensorRT engines are built from it on the target.
 """
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import argparse
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--weights", required=True, help="weights file (see ground/detector/convert.py)")
+    p.add_argument("--weights", required=True, help="weights file (see ground/detector/model/convert.py)")
     p.add_argument("--out", required=True, help="ONNX file to write")
     p.add_argument("--official-pickle", action="store_true", help="--weights is an official .pt")
     p.add_argument("--person-from-coco", action="store_true", help="keep only COCO's person class")
@@ -24,9 +24,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ground.detector.inference.export import check_parity, export_onnx, store_weights_as_fp16
+    from ground.detector.model.convert import WeightsError, load_weights
     from panodock.errors import CliError
-    from ground.detector.convert import WeightsError, load_weights
-    from ground.detector.export import check_parity, export_onnx, store_weights_as_fp16
 
     try:
         model = load_weights(args.weights, official_pickle=args.official_pickle,

@@ -7,7 +7,7 @@ Examples::
     panodock train detector --data synth/ --out runs/tiny --resume
 
 ``--weights`` takes a plain state dict dumped from an official checkpoint (see
-``ground/detector/convert.py``), or with ``--official-pickle`` the official ``.pt`` itself.
+``ground/detector/model/convert.py``), or with ``--official-pickle`` the official ``.pt`` itself.
 """
 
 from __future__ import annotations
@@ -50,10 +50,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
+    from ground.detector.model.convert import WeightsError
+    from ground.detector.training.augment import AugmentConfig
+    from ground.detector.training.train import TrainConfig, train
     from panodock.errors import CliError
-    from ground.detector.augment import AugmentConfig
-    from ground.detector.convert import WeightsError
-    from ground.detector.train import TrainConfig, train
 
     aug = AugmentConfig(multi_resolution=args.multi_res)
     if args.rotate == "none":
