@@ -14,7 +14,7 @@ torch = pytest.importorskip("torch")
 pytest.importorskip("onnxruntime")
 pytest.importorskip("onnx")
 
-from ground.detector.inference.backends import Detector, OnnxBackend, TorchBackend  # noqa: E402
+from ground.detector.inference.backends import BackendDetector, OnnxBackend, TorchBackend  # noqa: E402
 from ground.detector.inference.export import check_parity, export_onnx  # noqa: E402
 from ground.detector.model.model import build_model  # noqa: E402
 
@@ -44,8 +44,8 @@ def test_backends_give_the_same_detections(exported):
     model, path = exported
     rng = np.random.default_rng(0)
     img = rng.integers(0, 255, (48, 80, 3), dtype=np.uint8)
-    a = Detector(TorchBackend(model), input_size=64, conf_threshold=0.3).detect(img)
-    b = Detector(OnnxBackend(path), conf_threshold=0.3).detect(img)
+    a = BackendDetector(TorchBackend(model), input_size=64, conf_threshold=0.3).detect(img)
+    b = BackendDetector(OnnxBackend(path), conf_threshold=0.3).detect(img)
     assert len(a) == len(b) > 0
     for da, db in zip(a, b):
         assert np.allclose([da.x1, da.y1, da.x2, da.y2], [db.x1, db.y1, db.x2, db.y2], atol=1e-2)
@@ -56,9 +56,9 @@ _NO_TORCH = """
 import json, sys
 sys.modules["torch"] = None  # any 'import torch' now fails
 import numpy as np
-from ground.detector.inference.backends import Detector, OnnxBackend
+from ground.detector.inference.backends import BackendDetector, OnnxBackend
 img = np.random.default_rng(0).integers(0, 255, (48, 80, 3), dtype=np.uint8)
-dets = Detector(OnnxBackend(sys.argv[1]), conf_threshold=0.3).detect(img)
+dets = BackendDetector(OnnxBackend(sys.argv[1]), conf_threshold=0.3).detect(img)
 try:
     import torch  # noqa: F401
     blocked = False
@@ -71,7 +71,7 @@ from ground.datasets.records import Box, ImageRecord, ObjectLabel
 from ground.detector.evaluation.evaluate import detector_predictor, evaluate
 Path(sys.argv[2], "0.png").write_bytes(cv2.imencode(".png", img)[1].tobytes())
 rec = ImageRecord("0.png", 80, 48, (ObjectLabel(Box(0.5, 0.5, 0.3, 0.4)),))
-det = Detector(OnnxBackend(sys.argv[1]), conf_threshold=0.3)
+det = BackendDetector(OnnxBackend(sys.argv[1]), conf_threshold=0.3)
 report, _ = evaluate(detector_predictor(det), [rec], sys.argv[2], ["person"], rotations=(180.0,))
 print(json.dumps({"blocked": blocked, "dets": [[d.x1, d.y1, d.x2, d.y2, d.score] for d in dets],
                   "sets": [s.name for s in report.sets], "torch": "torch" in sys.modules and sys.modules["torch"] is not None}))
@@ -87,7 +87,7 @@ def test_onnx_inference_and_evaluation_without_torch(exported, tmp_path):
     assert out["blocked"] is True and out["torch"] is False
     assert out["sets"] == ["unaugmented", "augmented"]
     img = np.random.default_rng(0).integers(0, 255, (48, 80, 3), dtype=np.uint8)
-    ref = Detector(TorchBackend(model), input_size=64, conf_threshold=0.3).detect(img)
+    ref = BackendDetector(TorchBackend(model), input_size=64, conf_threshold=0.3).detect(img)
     assert len(out["dets"]) == len(ref) > 0
     assert np.allclose(np.array(out["dets"])[:, :4], [[d.x1, d.y1, d.x2, d.y2] for d in ref], atol=1e-2)
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ground.detector.inference.backends import Detector
+from ground.detector.inference.backends import BackendDetector
 from ground.detector.inference.letterbox import fit, letterbox, to_tensor_layout
 from ground.detector.inference.nms import batched_nms, iou_matrix, nms, xywh_to_xyxy, xyxy_to_xywh
 from ground.detector.inference.postprocess import Detection, filter_predictions
@@ -116,7 +116,7 @@ class _FakeBackend:
 
 
 def test_detector_returns_boxes_in_original_pixels():
-    det = Detector(_FakeBackend(), conf_threshold=0.4)
+    det = BackendDetector(_FakeBackend(), conf_threshold=0.4)
     img = np.zeros((64, 256, 3), dtype=np.uint8)  # scale 0.5, 48 rows of padding on top
     (d,) = det.detect(img)
     assert isinstance(d, Detection)
@@ -126,4 +126,4 @@ def test_detector_returns_boxes_in_original_pixels():
     assert d.normalised_xywh(256, 64)[0] == pytest.approx(100 / 256)
     assert det.detect_batch([]) == []
     with pytest.raises(ValueError, match="multiple of 32"):
-        Detector(_FakeBackend(), input_size=100)
+        BackendDetector(_FakeBackend(), input_size=100)

@@ -32,13 +32,13 @@ def test_shipped_weights_load_and_describe_themselves():
 def test_shipped_onnx_agrees_with_the_torch_weights():
     pytest.importorskip("torch")
     pytest.importorskip("onnxruntime")
-    from ground.detector.inference.backends import Detector, OnnxBackend, TorchBackend
+    from ground.detector.inference.backends import BackendDetector, OnnxBackend, TorchBackend
     from ground.detector.model.convert import load_weights
 
     img = np.random.default_rng(0).integers(0, 255, (240, 320, 3), dtype=np.uint8)
     onnx = OnnxBackend(ONNX, threads=1)
     assert onnx.input_hw == (320, 320)
-    a = Detector(TorchBackend(load_weights(PTH), threads=1), input_size=320).raw([img])[0]
-    b = Detector(onnx).raw([img])[0]
+    a = BackendDetector(TorchBackend(load_weights(PTH), threads=1), input_size=320).raw([img])[0]
+    b = BackendDetector(onnx).raw([img])[0]
     assert a.shape == b.shape == (1, 6300, 6)
     assert np.abs(a[..., 4:] - b[..., 4:]).max() < 5e-3

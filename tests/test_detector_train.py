@@ -11,7 +11,7 @@ import pytest
 torch = pytest.importorskip("torch")
 
 from ground.datasets.records import Box, ImageRecord, ObjectLabel  # noqa: E402
-from ground.detector.inference.backends import Detector, TorchBackend  # noqa: E402
+from ground.detector.inference.backends import BackendDetector, TorchBackend  # noqa: E402
 from ground.detector.inference.nms import iou_matrix  # noqa: E402
 from ground.detector.model.convert import load_weights  # noqa: E402
 from ground.detector.model.model import build_model  # noqa: E402
@@ -191,7 +191,7 @@ def test_a_model_trained_for_seconds_finds_an_obvious_person(tmp_path):
     assert res.steps == 60
     model = load_weights(res.weights)
     assert model.info.width == 0.25
-    det = Detector(TorchBackend(model), input_size=SIZE, conf_threshold=0.001)
+    det = BackendDetector(TorchBackend(model), input_size=SIZE, conf_threshold=0.001)
     found, scores = 0, []
     for i, gt in enumerate(boxes):
         img = cv2.imread(str(tmp_path / "data/images/train" / f"{i:02d}.png"))

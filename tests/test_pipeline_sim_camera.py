@@ -34,7 +34,7 @@ def test_a_slower_pipeline_repeats_its_newest_result():
     assert camera.last.seq == 1
     with pytest.raises(ValueError):
         CameraPerception(world, rate_hz=0.0)
-    with pytest.raises(ValueError, match="'oracle', 'yolo' or a Detector"):
+    with pytest.raises(ValueError, match="'oracle', 'yolo' or a FrameDetector"):
         CameraPerception(world, detector="ssd")
 
 

@@ -23,7 +23,7 @@ from ground.pipeline.runner import GroundPipeline, PipelineParts
 from ground.pipeline.settings import PipelineSettings
 from ground.pipeline.sources import SourceError, SyntheticSource, open_source
 from ground.pipeline.stages import FrameProcessor
-from ground.pipeline.types import Detector, DistanceEstimator
+from ground.pipeline.types import DistanceEstimator, FrameDetector
 from ground.tracking import PersonTracker
 from panodock.clock import Clock
 from panodock.fisheye import FisheyeCamera
@@ -112,7 +112,7 @@ def build_pipeline(config: GroundConfig, store: ParamStore, *, clock: Clock | No
     except ValueError as exc:
         raise BuildError(str(exc)) from None
 
-    detector: Detector | None = None
+    detector: FrameDetector | None = None
     detector_ok = True
     kind = config.detector
     if kind == "auto":

@@ -1,6 +1,6 @@
 """Detectors the pipeline can use: the YOLOv7 network through a backend, and an oracle.
 
-- :class:`YoloDetector` adapts :class:`ground.detector.inference.backends.Detector` (torch, ONNX Runtime or
+- :class:`YoloDetector` adapts :class:`ground.detector.inference.backends.BackendDetector` (torch, ONNX Runtime or
   TensorRT) to the pipeline: it crops the frame to the fisheye circle's square first (a wide sensor
   with a round image wastes most of a letterbox otherwise), blacks out what lies outside the circle,
   and maps the boxes back to the full frame.
@@ -70,7 +70,7 @@ class CircleCrop:
 
 
 class YoloDetector:
-    """A :class:`ground.detector.inference.backends.Detector` behind the pipeline's detector protocol."""
+    """A :class:`ground.detector.inference.backends.BackendDetector` behind the pipeline's detector protocol."""
 
     def __init__(self, inner: Any, *, crop: CircleCrop | None = None, name: str = "yolo") -> None:
         self.inner = inner
@@ -166,7 +166,7 @@ def build_yolo_detector(weights: str | Path, *, backend: str = "onnx", input_siz
                 runtime = _exported(model, input_size, backend, bk, threads)
         else:
             raise DetectorUnavailable(f"{path}: expected .onnx or weights ({', '.join(WEIGHT_SUFFIXES)})")
-        inner = bk.Detector(runtime, input_size=input_size, conf_threshold=conf_threshold,
+        inner = bk.BackendDetector(runtime, input_size=input_size, conf_threshold=conf_threshold,
                             iou_threshold=iou_threshold, classes=(0,))
     except DetectorUnavailable:
         raise

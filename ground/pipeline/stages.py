@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from ground.localization import localize_boxes
-from ground.pipeline.types import CameraFrame, DetectedBox, Detector, DistanceEstimator, ProcessedFrame
+from ground.pipeline.types import CameraFrame, DetectedBox, DistanceEstimator, FrameDetector, ProcessedFrame
 from ground.tracking import Measurement, PersonTracker
 from panodock.fisheye import FisheyeCamera
 from panodock.persons_codec import MAX_PERSONS, PadPerson
@@ -20,7 +20,7 @@ from panodock.persons_codec import MAX_PERSONS, PadPerson
 class FrameProcessor:
     """Detector, distance estimator, calibration and tracker of one pad."""
 
-    def __init__(self, detector: Detector | None, distance: DistanceEstimator, camera: FisheyeCamera,
+    def __init__(self, detector: FrameDetector | None, distance: DistanceEstimator, camera: FisheyeCamera,
                  tracker: PersonTracker, *, conf_threshold: float = 0.4) -> None:
         self.detector = detector
         self.distance = distance

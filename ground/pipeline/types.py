@@ -50,8 +50,8 @@ class DetectedBox:
         return ((self.x1 + self.x2) / 2, (self.y1 + self.y2) / 2)
 
 
-class Detector(Protocol):
-    """What the pipeline asks of a detector."""
+class FrameDetector(Protocol):
+    """What the pipeline asks of a detector: person boxes in a :class:`CameraFrame`."""
 
     name: str
 

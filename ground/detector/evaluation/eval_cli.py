@@ -33,7 +33,7 @@ def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from ground.detector.evaluation.evaluate import ROTATIONS, detector_predictor, evaluate
-    from ground.detector.inference.backends import Detector, OnnxBackend, TorchBackend
+    from ground.detector.inference.backends import BackendDetector, OnnxBackend, TorchBackend
     from ground.detector.model.convert import WeightsError, load_weights
     from ground.detector.training.dataset import load_split
     from panodock.errors import CliError
@@ -46,7 +46,7 @@ def run(args: argparse.Namespace) -> int:
             model = load_weights(args.weights, official_pickle=args.official_pickle,
                                  keep_classes=(0,) if args.person_from_coco else None)
             backend = TorchBackend(model, device=args.device, threads=args.threads)
-        det = Detector(backend, input_size=args.img, conf_threshold=args.conf, iou_threshold=args.iou,
+        det = BackendDetector(backend, input_size=args.img, conf_threshold=args.conf, iou_threshold=args.iou,
                        classes=tuple(range(len(data.names))) if data.names else None)
         records = data.images[: args.limit] if args.limit else data.images
         report, curves = evaluate(detector_predictor(det), records, data.root, data.names or ("person",),

@@ -1,9 +1,9 @@
-"""Inference backends and the :class:`Detector` that uses them.
+"""Inference backends and the :class:`BackendDetector` that uses them.
 
 ``TorchBackend`` (CPU, or CUDA with fp16), ``OnnxBackend`` (ONNX Runtime; needs only numpy and
 onnxruntime, no torch) and ``TensorRTBackend`` (an engine built from the ONNX file, when TensorRT
 is installed). Each takes an RGB ``(N, 3, H, W)`` float32 batch in ``[0, 1]`` and returns the
-decoded ``(N, candidates, 5 + classes)`` array; the :class:`Detector` adds letterboxing, NMS and the
+decoded ``(N, candidates, 5 + classes)`` array; the :class:`BackendDetector` adds letterboxing, NMS and the
 mapping back to original-image pixels. torch is imported only by ``TorchBackend``.
 """
 
@@ -185,8 +185,9 @@ class TensorRTBackend:
         return np.concatenate(outs)
 
 
-class Detector:
-    """Letterbox, run a backend, NMS, boxes in original pixels.
+class BackendDetector:
+    """A network on an inference backend, with its input size and NMS settings: letterbox, run the
+    backend, NMS, boxes in original pixels (of a BGR image).
 
     ``input_size`` is used when the backend has no fixed input (a multiple of 32).
     """

@@ -73,7 +73,7 @@ def _raw_for(yolo: Any, frames: list[CameraFrame], seconds: float) -> tuple[int,
 
 def run(args: argparse.Namespace) -> dict[str, Any]:
     from ground.broadcaster import PadBroadcaster
-    from ground.detector.inference.backends import Detector, OnnxBackend
+    from ground.detector.inference.backends import BackendDetector, OnnxBackend
     from ground.detector.inference.export import export_onnx
     from ground.detector.model.model import build_model
     from ground.distance import load_default_model
@@ -101,7 +101,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     bank = SyntheticSource(seed=seed, size=(size, size), people=(2, 4), prerender=24, realtime=False, loop=True)
     frames = [bank.read() for _ in range(24)]
     camera = bank.camera
-    yolo = YoloDetector(Detector(OnnxBackend(onnx_path), input_size=size), crop=CircleCrop.for_camera(camera),
+    yolo = YoloDetector(BackendDetector(OnnxBackend(onnx_path), input_size=size), crop=CircleCrop.for_camera(camera),
                         name="yolo/onnx")
     _raw_for(yolo, frames, 0.5)  # warm up
     n, elapsed, _ = _raw_for(yolo, frames, 1.0)

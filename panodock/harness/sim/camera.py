@@ -5,7 +5,7 @@
 every person of the scenario where the world says they are, renders the fisheye frame with the
 synthetic renderer, and runs the real stages on it: a detector (the oracle by default, with the
 scenario's miss rate and a little box noise; ``"yolo"``, the shipped YOLOv7-tiny through ONNX
-Runtime; or any :class:`~ground.pipeline.types.Detector`),
+Runtime; or any :class:`~ground.pipeline.types.FrameDetector`),
 the circle filter, the distance model, eq. 2 through the calibration and yaw, and the tracker with
 the scenario's hold time. What the drone then gets has the pipeline's own errors (box geometry,
 distance regression, occlusion, people leaving the frame), not a noise model's.
@@ -23,7 +23,7 @@ import numpy as np
 
 from ground.pipeline.detectors import SHIPPED_DETECTOR, SHIPPED_INPUT_SIZE, OracleDetector, build_yolo_detector
 from ground.pipeline.stages import FrameProcessor
-from ground.pipeline.types import CameraFrame, Detector, DistanceEstimator, ProcessedFrame
+from ground.pipeline.types import CameraFrame, DistanceEstimator, FrameDetector, ProcessedFrame
 from ground.synth.paths import Track
 from ground.synth.renderer import RecordingRenderer
 from ground.synth.scene import plan_recording
@@ -46,7 +46,7 @@ class CameraPerception:
     detector
         ``"oracle"`` (the default: an :class:`OracleDetector` with the scenario's miss rate),
         ``"yolo"`` (the shipped network, :data:`~ground.pipeline.detectors.SHIPPED_DETECTOR`), or a
-        :class:`~ground.pipeline.types.Detector`.
+        :class:`~ground.pipeline.types.FrameDetector`.
     distance
         Defaults to the shipped distance model.
     rate_hz
@@ -55,7 +55,7 @@ class CameraPerception:
     """
 
     def __init__(self, world: Any, *, seed: int = 0, size: tuple[int, int] = (480, 480), kind: str = "outdoor",
-                 detector: Detector | str = "oracle", distance: DistanceEstimator | None = None,
+                 detector: FrameDetector | str = "oracle", distance: DistanceEstimator | None = None,
                  box_noise: float = 0.02, gate_m: float = 1.5, rate_hz: float | None = None) -> None:
         if rate_hz is not None and rate_hz <= 0:
             raise ValueError(f"rate must be positive, got {rate_hz}")
@@ -82,7 +82,7 @@ class CameraPerception:
             detector = build_yolo_detector(SHIPPED_DETECTOR, backend="onnx", input_size=SHIPPED_INPUT_SIZE,
                                            camera=self.camera, threads=1)
         elif isinstance(detector, str):
-            raise ValueError(f"detector must be 'oracle', 'yolo' or a Detector, not {detector!r}")
+            raise ValueError(f"detector must be 'oracle', 'yolo' or a FrameDetector, not {detector!r}")
         self.processor = FrameProcessor(
             detector, distance, self.camera,
             PersonTracker(TrackerConfig(hold_s=cfg.track_hold_s, gate_m=gate_m)), conf_threshold=0.0)
