@@ -24,6 +24,9 @@ def test_the_expected_commands_exist():
     names = {c[0] for c in COMMANDS}
     assert {"params", "keygen", "dialect", "bench", "sim", "air"} <= names
     assert ("sim", "vehicle") in COMMANDS and ("params", "set") in COMMANDS
+    # the model targets are named by module path strings: a stale one would drop its command
+    assert {("ground",), ("train", "detector"), ("train", "distance"), ("eval", "detector"), ("eval", "distance"),
+            ("eval", "localization"), ("export", "onnx")} <= set(COMMANDS)
 
 
 @pytest.mark.parametrize("command", COMMANDS, ids=" ".join)

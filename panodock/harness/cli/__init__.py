@@ -23,8 +23,8 @@ SUBCOMMANDS = (
     "panodock.harness.cli.air_cmd",
     "panodock.harness.cli.synth_cmd",
     "panodock.harness.cli.record_cmd",
-    "panodock.harness.cli.ground_cmds",
-    "panodock.harness.cli.ground_cmd",
+    "panodock.harness.cli.models_cmd",
+    "panodock.harness.cli.ground_unit_cmd",
     "panodock.harness.cli.log_cmd",
 )
 
