@@ -4,12 +4,16 @@ APE and cosine similarity with missed frames left out."""
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from ground.datasets.tables import TrajectoryPoint
-from ground.localization import (average_positioning_error, cosine_similarity, evaluate, localize_boxes)
+from ground.localization.evaluate import average_positioning_error, cosine_similarity, evaluate
+from ground.localization.locate import localize_boxes
 from panodock.fisheye import FisheyeCamera
 
 
@@ -92,3 +96,14 @@ def test_ground_truth_is_interpolated_but_not_across_gaps():
     (score,) = report.tracks
     assert (score.frames, score.missed) == (1, 0) and score.ape == pytest.approx(0.0, abs=1e-12)
     assert report.unmatched_predictions == 1  # t = 3 falls in a 4.8 s gap: no ground truth there
+
+
+def test_the_live_pipeline_imports_no_evaluation_or_plotting_code():
+    script = ("import sys\n"
+              "import ground.cli, ground.pipeline.build, ground.pipeline.runner\n"
+              "print(sorted(m for m in sys.modules if m.startswith(('ground.localization.evaluate', 'ground.datasets',"
+              " 'panodock.figures', 'matplotlib')) or m.endswith(('eval_cli', '.plots'))))\n")
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120,
+                          cwd=Path(__file__).resolve().parents[1])
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "[]"

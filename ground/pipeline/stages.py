@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ground.localization import localize_boxes
+from ground.localization.locate import localize_boxes
 from ground.pipeline.types import CameraFrame, DetectedBox, DistanceEstimator, FrameDetector, ProcessedFrame
 from ground.tracking import Measurement, PersonTracker
 from panodock.fisheye import FisheyeCamera

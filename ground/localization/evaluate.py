@@ -1,14 +1,12 @@
-"""Localization (paper eqs. 1-2) and its metrics against a ground-truth trajectory.
-
-A box's centre gives the bearing of the person from the calibrated fisheye centre (eq. 1, then the
-camera's yaw offset into the pad frame) and the distance estimate scales that bearing (eq. 2):
-``X_p = d_pred * unit(x_cam, y_cam)`` rotated by the yaw, plus the camera's position in the frame
-the ground truth uses (``camera_ne``; the pad frame has the camera at its origin).
+"""Localization metrics against a ground-truth trajectory, and the trajectory plots.
 
 Metrics as the paper reports them (its Fig. "vislocperf"): the average positioning error (APE,
 mean Euclidean distance between predicted and true positions) and the cosine similarity of the
 predicted and true directions from the camera, each over the frames in which the person was
-detected: missed frames, and frames without ground truth, are left out (and counted).
+detected: missed frames, and frames without ground truth, are left out (and counted). The true
+positions come from the ground-truth tracks interpolated at each predicted time
+(:class:`ground.datasets.gt_join.TruthTracks`). The positions themselves are computed by
+:mod:`ground.localization.locate`.
 """
 
 from __future__ import annotations
@@ -22,29 +20,10 @@ from numpy.typing import ArrayLike, NDArray
 
 from ground.datasets.gt_join import TruthTracks
 from ground.datasets.tables import TrajectoryPoint
-from ground.distance.features import as_boxes
 from ground.tracking import assign
 from panodock.figures import pyplot, save_figure
-from panodock.fisheye import FisheyeCamera
-from panodock.frames import localize
 
 FloatArray = NDArray[np.float64]
-
-
-def box_centres(boxes: ArrayLike) -> tuple[FloatArray, FloatArray]:
-    b = as_boxes(boxes)
-    return (b[:, 0] + b[:, 2]) / 2, (b[:, 1] + b[:, 3]) / 2
-
-
-def localize_boxes(boxes: ArrayLike, distances: ArrayLike, camera: FisheyeCamera,
-                   camera_ne: tuple[float, float] = (0.0, 0.0)) -> tuple[FloatArray, FloatArray]:
-    """Pad-frame ``(north, east)`` of pixel boxes ``(N, 4)`` at their estimated distances (eq. 2)."""
-    x, y = box_centres(boxes)
-    d = np.asarray(distances, dtype=float).reshape(-1)
-    if d.shape != x.shape:
-        raise ValueError(f"{x.size} boxes but {d.size} distances")
-    north, east = localize(x, y, d, camera.cx, camera.cy, camera.yaw_rad)
-    return np.asarray(north, dtype=float) + camera_ne[0], np.asarray(east, dtype=float) + camera_ne[1]
 
 
 def average_positioning_error(predicted: ArrayLike, truth: ArrayLike) -> float:
@@ -129,20 +108,9 @@ def evaluate(predicted: Iterable[TrajectoryPoint], truth: Sequence[TrajectoryPoi
     unmatched = 0
     for t in times:
         here = tracks.at(t, max_gap_s)
-        preds = by_time.get(t, [])
         ids = sorted(here)
-        pairs: list[tuple[int, TrajectoryPoint]] = []
-        if match == "id":
-            for p in preds:
-                if p.track_id in here:
-                    pairs.append((p.track_id, p))
-                else:
-                    unmatched += 1
-        else:
-            cost = np.array([[math.hypot(p.north - here[i][0], p.east - here[i][1]) for i in ids] for p in preds])
-            chosen = assign(cost.reshape(len(preds), len(ids)), gate_m)
-            pairs = [(ids[c], preds[r]) for r, c in chosen]
-            unmatched += len(preds) - len(chosen)
+        pairs, left = _pair_frame(by_time.get(t, []), here, match, gate_m)
+        unmatched += left
         seen = set()
         for tid, p in pairs:
             if tid in seen:  # two predictions claim one person: the second is a false positive
@@ -164,6 +132,19 @@ def evaluate(predicted: Iterable[TrajectoryPoint], truth: Sequence[TrajectoryPoi
         else:
             report.tracks.append(TrackScore(tid, math.nan, math.nan, 0, missed.get(tid, 0)))
     return report
+
+
+def _pair_frame(preds: list[TrajectoryPoint], here: Mapping[int, tuple[float, float]], match: str,
+                gate_m: float) -> tuple[list[tuple[int, TrajectoryPoint]], int]:
+    """One frame's predictions paired with the true tracks present (by id, or nearest within
+    ``gate_m``), and how many predictions were left without a true track."""
+    if match == "id":
+        pairs = [(p.track_id, p) for p in preds if p.track_id in here]
+        return pairs, len(preds) - len(pairs)
+    ids = sorted(here)
+    cost = np.array([[math.hypot(p.north - here[i][0], p.east - here[i][1]) for i in ids] for p in preds])
+    chosen = assign(cost.reshape(len(preds), len(ids)), gate_m)
+    return [(ids[c], preds[r]) for r, c in chosen], len(preds) - len(chosen)
 
 
 def plot_trajectories(reports: Mapping[str, LocalizationReport], path: str, *, title: str = "",

@@ -80,7 +80,7 @@ def _from_dataset(args: argparse.Namespace, recording: str) -> tuple[Any, list[A
     from ground.distance.geometric import HeightPriorEstimator
     from ground.distance.model import DEFAULT_MODEL, DistanceModel
     from ground.distance.training_data import read_setup
-    from ground.localization import localize_boxes
+    from ground.localization.locate import localize_boxes
     from ground.pipeline.types import CameraFrame
     from ground.tracking import Measurement, PersonTracker
 
@@ -141,7 +141,7 @@ def run(args: argparse.Namespace) -> int:
     from ground.datasets.records import LabelFormatError
     from ground.datasets.tables import read_trajectories, write_trajectories
     from ground.distance.model import DistanceModelError
-    from ground.localization import evaluate, plot_trajectories
+    from ground.localization.evaluate import evaluate, plot_trajectories
 
     reports = {}
     written = []
