@@ -3,23 +3,34 @@
 Used unchanged by the real ground pipeline and by the simulated pad. It keeps within a byte budget
 (a token bucket over the link's bytes per second): when the persons messages would exceed it, it
 skips frames (the next frame carries the newest state anyway), sets LINK_SATURATED in the status
-and reports the rate it actually sends at. Imports no torch and no OpenCV.
+and reports the rate it actually sends at. The status carries the calibration in use (its circle,
+yaw and CRC). :meth:`PadBroadcaster.apply` takes new ``PDG_*`` values while running. Imports no
+torch and no OpenCV.
 """
 
 from __future__ import annotations
 
+import math
 import threading
 from collections import deque
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
+from ground.calibration import Calibration
 from panodock.dialect import mavlink
 from panodock.link import MavLink
 from panodock.persons_codec import PadPerson, PersonsFrame, encode_frame
 from panodock.timesync import timesync_answer
 
+if TYPE_CHECKING:
+    from ground.pipeline.settings import PipelineSettings
+
 _SIGNATURE = 13
 _BURST_S = 0.25  # both caps let this much through back to back (a backlog after a stall)
 _MIN_FRAME_BURST = 5.0  # at least the pipeline's result hand-off (4) plus the frame in hand
+_UNKNOWN_E7 = 2**31 - 1  # the pad's latitude / longitude when not known
+# What the status says of the circle and the yaw while no calibration is known (with CRC 0).
+_NO_CALIBRATION = (320.0, 320.0, 320.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -30,28 +41,18 @@ class PadHealth:
     latency_ms: int = 0
 
 
-@dataclass(frozen=True)
-class PadCalibration:
-    cx: float = 320.0
-    cy: float = 320.0
-    radius: float = 320.0
-    yaw_offset_deg: float = 0.0
-    crc: int = 0
-    range_m: float = 6.0
-    lat_e7: int = 2**31 - 1
-    lon_e7: int = 2**31 - 1
-
-
 class PadBroadcaster:
     def __init__(self, link: MavLink, *, pad_id: int, budget_bytes_per_s: float,
-                 max_rate_hz: float = 30.0, calibration: PadCalibration | None = None) -> None:
+                 max_rate_hz: float = 30.0, calibration: Calibration | None = None, range_m: float = 6.0,
+                 lat_e7: int = _UNKNOWN_E7, lon_e7: int = _UNKNOWN_E7) -> None:
         self.link = link
         self.pad_id = pad_id
-        self.budget = budget_bytes_per_s
         self.max_rate_hz = max_rate_hz
-        self.calibration = calibration or PadCalibration()
-        self._tokens = budget_bytes_per_s * _BURST_S
-        self._bucket_size = budget_bytes_per_s * _BURST_S
+        self.calibration = calibration
+        self.range_m = range_m
+        self.lat_e7, self.lon_e7 = lat_e7, lon_e7
+        self._tokens = math.inf
+        self._set_budget(budget_bytes_per_s)  # a full bucket
         self._last_refill: float | None = None
         self._frame_tokens = self._frame_burst()
         self._sent_times: deque[float] = deque(maxlen=64)
@@ -61,6 +62,32 @@ class PadBroadcaster:
         self.frames_sent = 0
         self.frames_skipped = 0
         self.saturated = False
+
+    @property
+    def budget(self) -> float:
+        """The byte budget (bytes per second), the bucket's refill rate."""
+        return self._budget
+
+    @property
+    def bucket_size(self) -> float:
+        """The most bytes the bucket holds: what may go out back to back after a quiet spell."""
+        return self._bucket_size
+
+    def _set_budget(self, budget_bytes_per_s: float) -> None:
+        self._budget = budget_bytes_per_s
+        self._bucket_size = budget_bytes_per_s * _BURST_S
+        self._tokens = min(self._tokens, self._bucket_size)
+
+    def apply(self, settings: PipelineSettings, *, calibration: Calibration | None = None) -> None:
+        """Take the ``PDG_*`` values the sender uses (pad id, rate cap, byte budget, range) and, when
+        given, the calibration now in use. The bucket is sized from the new budget as at construction."""
+        with self._lock:
+            self.pad_id = settings.pad_id
+            self.max_rate_hz = settings.pub_rate_hz
+            self._set_budget(settings.link_budget)
+            self.range_m = settings.range_m
+            if calibration is not None:
+                self.calibration = calibration
 
     def _frame_burst(self) -> float:
         return max(_MIN_FRAME_BURST, self.max_rate_hz * _BURST_S)
@@ -76,7 +103,7 @@ class PadBroadcaster:
         with self._lock:
             if self._last_refill is not None:
                 dt = max(0.0, now - self._last_refill)
-                self._tokens = min(self._bucket_size, self._tokens + dt * self.budget)
+                self._tokens = min(self._bucket_size, self._tokens + dt * self._budget)
                 self._frame_tokens = min(self._frame_burst(), self._frame_tokens + dt * self.max_rate_hz)
             self._last_refill = now
             if self._frame_tokens < 1.0:  # over max_rate_hz on average (jitter alone never skips)
@@ -114,15 +141,19 @@ class PadBroadcaster:
 
     def send_status(self, health: PadHealth, *, now: float, time_boot_ms: int) -> None:
         cal = self.calibration
+        if cal is None:
+            (cx, cy, radius, yaw_deg), crc = _NO_CALIBRATION, 0
+        else:
+            cam = cal.camera
+            (cx, cy, radius, yaw_deg), crc = (cam.cx, cam.cy, cam.radius, math.degrees(cam.yaw_rad)), cal.crc
         faults = health.faults | (mavlink.PANODOCK_PAD_FAULT_LINK_SATURATED if self.saturated else 0)
         self.saturated = False
         self.link.send(mavlink.MAVLink_panodock_pad_status_message(
-            time_boot_ms=time_boot_ms & 0xFFFFFFFF, calibration_crc=cal.crc & 0xFFFFFFFF,
-            lat=cal.lat_e7, lon=cal.lon_e7, faults=faults & 0xFFFF,
+            time_boot_ms=time_boot_ms & 0xFFFFFFFF, calibration_crc=crc & 0xFFFFFFFF,
+            lat=self.lat_e7, lon=self.lon_e7, faults=faults & 0xFFFF,
             detector_rate_chz=min(int(health.detector_rate_hz * 100), 0xFFFF),
             latency_ms=min(max(int(health.latency_ms), 0), 0xFFFF),
-            fisheye_cx=int(round(cal.cx)), fisheye_cy=int(round(cal.cy)), fisheye_radius=int(round(cal.radius)),
-            yaw_offset_cdeg=int(round(cal.yaw_offset_deg * 100)), range_dm=int(round(cal.range_m * 10)),
+            fisheye_cx=int(round(cx)), fisheye_cy=int(round(cy)), fisheye_radius=int(round(radius)),
+            yaw_offset_cdeg=int(round(yaw_deg * 100)), range_dm=int(round(self.range_m * 10)),
             pad_id=self.pad_id, health=health.health,
             persons_rate_hz=min(int(round(self.sent_rate_hz(now))), 255)))
-

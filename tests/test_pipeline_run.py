@@ -1,12 +1,15 @@
 """The running pipeline over real UDP with signing: every frame sent (empty ones too), a stalled
 camera turned into an unhealthy status within its timeout, a missing model reported, parameters
-served over MAVLink, landing states forwarded, and the synthetic camera end to end."""
+served over MAVLink and applied while running (the calibration CRC and the byte budget follow them),
+landing states forwarded, and the synthetic camera end to end."""
 
 from __future__ import annotations
 
+import json
 import math
 import threading
 import time
+import zlib
 
 import numpy as np
 import pytest
@@ -23,7 +26,7 @@ from panodock.fisheye import FisheyeCamera
 from panodock.link import MavLink
 from panodock.params import ParamStore
 from panodock.params.wire import decode_param_id
-from panodock.persons_codec import FrameAssembler
+from panodock.persons_codec import FrameAssembler, PadPerson
 from panodock.signing import SigningConfig
 
 KEY = bytes(range(32))
@@ -228,3 +231,82 @@ def test_synthetic_camera_with_oracle_and_shipped_model_localizes_people(udp_por
             best = min(math.hypot(t.north - tr.north[k], t.east - tr.east[k]) for tr in plan.tracks)
             errors.append(best)
     assert errors and np.median(errors) < 0.6  # metres: the shipped model on unseen synthetic frames
+
+
+def _blank_frames(folder, n: int = 3, size: int = 320):
+    import cv2
+
+    folder.mkdir()
+    for k in range(n):
+        cv2.imwrite(str(folder / f"{k:03d}.png"), np.zeros((size, size, 3), np.uint8))
+    return folder
+
+
+def _set_param(rx: Receiver, name: str, value: float) -> None:
+    """PARAM_SET from the air end, as a ground station on the pad link would send it."""
+    rx.link.send(mavlink.MAVLink_param_set_message(200, GROUND_COMPONENT_ID, name.encode(), value,
+                                                   mavlink.MAV_PARAM_TYPE_REAL32))
+
+
+def _crc(camera: FisheyeCamera) -> int:
+    return zlib.crc32(json.dumps(camera.to_dict(), sort_keys=True).encode()) & 0xFFFFFFFF
+
+
+def test_a_fisheye_parameter_change_is_reported_with_the_new_calibration_crc(udp_port, tmp_path):
+    rx = Receiver(udp_port)
+    config = GroundConfig(source=str(_blank_frames(tmp_path / "frames")), link_url=f"udpout:127.0.0.1:{udp_port}",
+                          key=KEY, detector="none", fps=10.0)
+    pipe = build_pipeline(config, ParamStore(GROUND_PARAMS))
+    pipe.start()
+    try:
+        assert rx.wait(lambda: rx.statuses)
+        first, old_camera = rx.statuses[-1], pipe.parts.processor.camera
+        _set_param(rx, "PDG_FISH_CX", 150.0)
+        assert rx.wait(lambda: rx.statuses[-1].fisheye_cx == 150)
+    finally:
+        pipe.stop()
+        pipe.parts.link.close()
+        rx.link.close()
+    camera = pipe.parts.processor.camera
+    assert (old_camera.cx, camera.cx) == (160.0, 150.0)
+    assert first.calibration_crc == _crc(old_camera)
+    assert rx.statuses[-1].calibration_crc == _crc(camera) != first.calibration_crc
+
+
+class _Sink:
+    def __init__(self, signing) -> None:
+        self.signing = signing
+
+    def send(self, msg) -> None:
+        pass
+
+
+def _burst(pad: PadBroadcaster, at: float) -> int:
+    """Frames of ten persons sent back to back at ``at``, after the bucket has refilled."""
+    ten = tuple(PadPerson(1.0 + 0.1 * k, -1.0, 0.9, k + 1) for k in range(10))
+    return sum(pad.publish(ten, now=at, capture_time=at, time_boot_ms=0) for _ in range(20))
+
+
+def test_a_link_budget_change_sizes_the_token_bucket_as_at_construction(udp_port, tmp_path):
+    rx = Receiver(udp_port)
+    store = ParamStore(GROUND_PARAMS)
+    config = GroundConfig(source=str(_blank_frames(tmp_path / "frames")), link_url=f"udpout:127.0.0.1:{udp_port}",
+                          key=KEY, detector="none", fps=10.0)
+    pipe = build_pipeline(config, store)
+    pipe.start()
+    try:
+        assert rx.wait(lambda: rx.statuses)
+        _set_param(rx, "PDG_LINK_BUDGET", 1000.0)  # from 2880 B/s
+        assert rx.wait(lambda: pipe.settings.link_budget == 1000.0)
+    finally:
+        pipe.stop()
+        rx.link.close()
+    signing = pipe.parts.link.signing
+    pipe.parts.link.close()
+    pad = pipe.parts.broadcaster
+    pad.link = _Sink(signing)
+    fresh = PadBroadcaster(_Sink(signing), pad_id=1, budget_bytes_per_s=1000.0, max_rate_hz=store.get("PDG_PUB_RATE"))
+    later = pipe.clock.now() + 100.0
+    sent = _burst(fresh, later)
+    assert 0 < sent < 7  # the bytes limit the burst here, not the frame-rate cap (7.5 frames)
+    assert _burst(pad, later) == sent

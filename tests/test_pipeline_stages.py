@@ -1,4 +1,5 @@
-"""Pipeline stages apart from threads: health, crop, detectors, per-frame processing, hand-offs."""
+"""Pipeline stages apart from threads: health, crop, detectors, per-frame processing, hand-offs, and
+how the stages and the sender take new settings."""
 
 from __future__ import annotations
 
@@ -8,6 +9,8 @@ import threading
 import numpy as np
 import pytest
 
+from ground.broadcaster import PadBroadcaster, PadHealth
+from ground.calibration import Calibration
 from ground.pipeline.detectors import CircleCrop, OracleDetector, YoloDetector
 from ground.pipeline.health import HealthLimits, Observation, RateMeter, judge
 from ground.pipeline.settings import PipelineSettings
@@ -21,6 +24,7 @@ from ground.tracking import PersonTracker, TrackerConfig
 from panodock.dialect import mavlink
 from panodock.fisheye import FisheyeCamera
 from panodock.params import ParamStore
+from tests.fake_links import RecordingLink
 
 H = mavlink
 LIMITS = HealthLimits(stall_timeout_s=0.5, min_rate_hz=5.0, max_latency_s=0.3)
@@ -186,6 +190,31 @@ def test_settings_override_the_calibration_and_apply_the_yaw():
         s.camera(800, 600, base)
     assert s.tracker_config.hold_s == 1.0 and s.health_limits.stall_timeout_s == 0.5
 
+
+
+def test_the_stages_and_the_sender_take_new_settings_and_share_one_calibration():
+    base = FisheyeCamera.centred(640, 480, radius=230.0, model="kannala_brandt", k=(0.01, 0.0, 0.0, 0.0))
+    yolo = YoloDetector(object())
+    proc = FrameProcessor(yolo, _TwoMetres(), base, PersonTracker(), base_camera=base)
+    assert proc.calibration == Calibration(base)
+    store = ParamStore(GROUND_PARAMS)
+    for name, value in (("PDG_FISH_CX", 330.0), ("PDG_CAM_YAW", 30.0), ("PDG_CONF_THR", 0.6), ("PDG_IOU_THR", 0.5),
+                        ("PDG_TRACK_HOLD", 2.0), ("PDG_PAD_ID", 3), ("PDG_LINK_BUDGET", 1000.0), ("PDG_RANGE", 5.0)):
+        store.set(name, value)
+    s = PipelineSettings.from_store(store)
+    proc.apply(s)
+    assert proc.camera == s.camera(640, 480, base) and proc.camera.model == "kannala_brandt"
+    assert proc.calibration.crc == Calibration(s.camera(640, 480, base)).crc != Calibration(base).crc
+    assert (proc.conf_threshold, yolo.conf_threshold, yolo.iou_threshold) == (0.6, 0.6, 0.5)
+    assert proc.tracker.config.hold_s == 2.0
+    pad = PadBroadcaster(RecordingLink(), pad_id=1, budget_bytes_per_s=2880.0)
+    pad.apply(s, calibration=proc.calibration)
+    built = PadBroadcaster(RecordingLink(), pad_id=3, budget_bytes_per_s=1000.0)
+    assert (pad.pad_id, pad.budget, pad.bucket_size) == (3, 1000.0, built.bucket_size)
+    pad.send_status(PadHealth(), now=0.0, time_boot_ms=0)
+    status = pad.link.sent[-1]
+    assert (status.calibration_crc, status.fisheye_cx, status.fisheye_radius) == (proc.calibration.crc, 330, 230)
+    assert (status.yaw_offset_cdeg, status.range_dm, status.pad_id) == (3000, 50, 3)
 
 def test_video_file_and_folder_sources_deliver_every_frame_then_end(tmp_path):
     import cv2

@@ -9,19 +9,19 @@ pointless (a camera that cannot be opened, a link that cannot be bound, signing 
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ground.broadcaster import PadBroadcaster, PadCalibration
+from ground.broadcaster import PadBroadcaster
+from ground.calibration import Calibration, read_calibration
 from ground.distance.geometric import HeightPriorEstimator
 from ground.parameters import GROUND_COMPONENT_ID
 from ground.pipeline.annotate import AnnotatedVideo
 from ground.pipeline.detectors import DetectorUnavailable, OracleDetector, build_yolo_detector
 from ground.pipeline.runner import GroundPipeline, PipelineParts
 from ground.pipeline.settings import PipelineSettings
-from ground.pipeline.sources import SourceError, SyntheticSource, open_source
+from ground.pipeline.sources import FrameSource, SourceError, SyntheticSource, open_source
 from ground.pipeline.stages import FrameProcessor
 from ground.pipeline.types import DistanceEstimator, FrameDetector
 from ground.tracking import PersonTracker
@@ -62,15 +62,6 @@ class GroundConfig:
     extra_problems: tuple[str, ...] = field(default_factory=tuple)
 
 
-def read_calibration(path: Path) -> FisheyeCamera:
-    """A calibration file: ``FisheyeCamera.to_dict()`` JSON, or a recording's JSON with ``camera``."""
-    try:
-        data = json.loads(Path(path).read_text())
-        return FisheyeCamera.from_dict(data.get("camera", data) if isinstance(data, dict) else {})
-    except (OSError, json.JSONDecodeError, ValueError, AttributeError) as exc:
-        raise ValueError(f"{path}: not a usable fisheye calibration: {exc}") from None
-
-
 def load_distance(path: Path | None, settings: PipelineSettings) -> tuple[DistanceEstimator, str | None]:
     """The distance model, or the height prior and the reason the model could not be used."""
     from ground.distance.model import DEFAULT_MODEL, DistanceModel, DistanceModelError
@@ -92,15 +83,7 @@ def build_pipeline(config: GroundConfig, store: ParamStore, *, clock: Clock | No
         source = open_source(config.source, clock=clock, realtime=config.realtime, fps=config.fps, size=config.size)
     except (SourceError, ValueError) as exc:
         raise BuildError(str(exc)) from None
-    synthetic = isinstance(source, SyntheticSource)
-    base: FisheyeCamera | None = source.camera
-    calibration_ok = True
-    if config.calibration is not None:
-        try:
-            base = read_calibration(config.calibration)
-        except ValueError as exc:
-            problems.append(f"calibration: {exc}; defaults in use")
-            calibration_ok = False
+    base, calibration_ok = _base_camera(config, source, problems)
     width, height = (base.width, base.height) if base is not None else source.size
     if width <= 0 or height <= 0:
         raise BuildError(f"{source.name}: the frame size is unknown; give a calibration file or --size")
@@ -112,50 +95,16 @@ def build_pipeline(config: GroundConfig, store: ParamStore, *, clock: Clock | No
     except ValueError as exc:
         raise BuildError(str(exc)) from None
 
-    detector: FrameDetector | None = None
-    detector_ok = True
     kind = config.detector
     if kind == "auto":
-        kind = "yolo" if config.weights is not None else ("oracle" if synthetic else "none")
-    if kind == "oracle":
-        if not synthetic:
-            raise BuildError("the oracle detector needs the synthetic source (it reads the renderer's labels)")
-        detector = OracleDetector(miss_rate=config.oracle_miss_rate, box_noise=config.oracle_box_noise, seed=config.seed)
-    elif kind == "yolo":
-        if config.weights is None:
-            problems.append("detector: no weights given (--weights)")
-            detector_ok = False
-        else:
-            try:
-                detector = build_yolo_detector(config.weights, backend=config.backend, input_size=settings.input_size,
-                                               conf_threshold=settings.conf_threshold,
-                                               iou_threshold=settings.iou_threshold, camera=camera,
-                                               device=config.device, threads=config.threads)
-            except DetectorUnavailable as exc:
-                problems.append(f"detector: {exc}")
-                detector_ok = False
-    else:
-        problems.append("detector: none configured")
-        detector_ok = False
-
+        kind = "yolo" if config.weights is not None else ("oracle" if isinstance(source, SyntheticSource) else "none")
+    detector = _detector(kind, config, settings, camera, source, problems)
     distance, distance_problem = load_distance(config.distance_model, settings)
     if distance_problem:
         problems.append(distance_problem + " (height prior in use)")
     processor = FrameProcessor(detector, distance, camera, PersonTracker(settings.tracker_config),
-                               conf_threshold=settings.conf_threshold)
-
-    link = broadcaster = None
-    if config.link_url:
-        signing = SigningConfig(config.key) if settings.signing and config.key is not None else None
-        sysid = int(store.get("PDG_SYSID"))
-        try:
-            link = MavLink(config.link_url, source_system=sysid, source_component=GROUND_COMPONENT_ID, signing=signing)
-        except LinkError as exc:
-            raise BuildError(str(exc)) from None
-        broadcaster = PadBroadcaster(link, pad_id=settings.pad_id, budget_bytes_per_s=settings.link_budget,
-                                     max_rate_hz=settings.pub_rate_hz,
-                                     calibration=PadCalibration(camera.cx, camera.cy, camera.radius, settings.yaw_deg,
-                                                                calibration_crc(camera), settings.range_m))
+                               conf_threshold=settings.conf_threshold, base_camera=base)
+    link, broadcaster = _pad_link(config, store, settings, processor.calibration)
     mqtt = None
     if config.mqtt_url:
         from ground.mqtt import MqttBridge
@@ -165,13 +114,58 @@ def build_pipeline(config: GroundConfig, store: ParamStore, *, clock: Clock | No
         except ValueError as exc:
             raise BuildError(str(exc)) from None
     video = AnnotatedVideo(config.video, fps=config.fps or 15.0) if config.video else None
-    parts = PipelineParts(source, processor, store, link, broadcaster, mqtt, video, config.trajectory, base,
-                          detector_ok, distance_problem is None, calibration_ok, kind == "oracle", tuple(problems))
+    parts = PipelineParts(source, processor, store, link, broadcaster, mqtt, video, config.trajectory,
+                          detector is not None, distance_problem is None, calibration_ok, kind == "oracle",
+                          tuple(problems))
     return GroundPipeline(parts, clock=clock)
 
 
-def calibration_crc(camera: FisheyeCamera) -> int:
-    """CRC-32 of the calibration's canonical JSON (sent in the pad status)."""
-    import zlib
+def _base_camera(config: GroundConfig, source: FrameSource,
+                 problems: list[str]) -> tuple[FisheyeCamera | None, bool]:
+    """The calibration the parameters override (the file's, else the source's), and whether the
+    calibration file (if one was given) could be used."""
+    if config.calibration is None:
+        return source.camera, True
+    try:
+        return read_calibration(config.calibration), True
+    except ValueError as exc:
+        problems.append(f"calibration: {exc}; defaults in use")
+        return source.camera, False
 
-    return zlib.crc32(json.dumps(camera.to_dict(), sort_keys=True).encode()) & 0xFFFFFFFF
+
+def _detector(kind: str, config: GroundConfig, settings: PipelineSettings, camera: FisheyeCamera,
+              source: FrameSource, problems: list[str]) -> FrameDetector | None:
+    """The detector of ``kind`` (auto resolved), or None with the reason added to ``problems``."""
+    if kind == "oracle":
+        if not isinstance(source, SyntheticSource):
+            raise BuildError("the oracle detector needs the synthetic source (it reads the renderer's labels)")
+        return OracleDetector(miss_rate=config.oracle_miss_rate, box_noise=config.oracle_box_noise, seed=config.seed)
+    if kind != "yolo":
+        problems.append("detector: none configured")
+        return None
+    if config.weights is None:
+        problems.append("detector: no weights given (--weights)")
+        return None
+    try:
+        return build_yolo_detector(config.weights, backend=config.backend, input_size=settings.input_size,
+                                   conf_threshold=settings.conf_threshold, iou_threshold=settings.iou_threshold,
+                                   camera=camera, device=config.device, threads=config.threads)
+    except DetectorUnavailable as exc:
+        problems.append(f"detector: {exc}")
+        return None
+
+
+def _pad_link(config: GroundConfig, store: ParamStore, settings: PipelineSettings,
+              calibration: Calibration) -> tuple[MavLink | None, PadBroadcaster | None]:
+    """The pad link and its sender (none without ``link_url``)."""
+    if not config.link_url:
+        return None, None
+    signing = SigningConfig(config.key) if settings.signing and config.key is not None else None
+    try:
+        link = MavLink(config.link_url, source_system=int(store.get("PDG_SYSID")),
+                       source_component=GROUND_COMPONENT_ID, signing=signing)
+    except LinkError as exc:
+        raise BuildError(str(exc)) from None
+    broadcaster = PadBroadcaster(link, pad_id=settings.pad_id, budget_bytes_per_s=settings.link_budget,
+                                 max_rate_hz=settings.pub_rate_hz, calibration=calibration, range_m=settings.range_m)
+    return link, broadcaster

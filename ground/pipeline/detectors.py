@@ -15,13 +15,16 @@ import math
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ground.pipeline.types import CameraFrame, DetectedBox
 from panodock.fisheye import FisheyeCamera
+
+if TYPE_CHECKING:
+    from ground.pipeline.settings import PipelineSettings
 
 WEIGHT_SUFFIXES = (".pt", ".pth", ".safetensors", ".npz")
 BACKENDS = ("torch", "onnx", "tensorrt")
@@ -76,8 +79,13 @@ class YoloDetector:
         self.inner = inner
         self.crop = crop
         self.name = name
-        self.conf_threshold: float | None = None
+        self.conf_threshold: float | None = None  # None: the inner detector's own
         self.iou_threshold: float | None = None
+
+    def apply(self, settings: PipelineSettings) -> None:
+        """Take the confidence and NMS IoU thresholds (``PDG_CONF_THR``, ``PDG_IOU_THR``)."""
+        self.conf_threshold = settings.conf_threshold
+        self.iou_threshold = settings.iou_threshold
 
     def detect(self, frame: CameraFrame) -> list[DetectedBox]:
         image = frame.image if self.crop is None else self.crop.apply(frame.image)

@@ -24,13 +24,12 @@ import threading
 import time
 from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from ground.broadcaster import PadBroadcaster, PadHealth
 from ground.pipeline.annotate import AnnotatedVideo
-from ground.pipeline.detectors import YoloDetector
 from ground.pipeline.health import Observation, RateMeter, judge
 from ground.pipeline.settings import PipelineSettings
 from ground.pipeline.slots import BoundedHandoff, LatestSlot
@@ -39,7 +38,6 @@ from ground.pipeline.stages import FrameProcessor
 from ground.pipeline.types import CameraFrame, DetectedBox, ProcessedFrame
 from panodock.clock import Clock, RealClock
 from panodock.dialect import mavlink
-from panodock.fisheye import FisheyeCamera
 from panodock.link import MavLink
 from panodock.params import ParamStore
 from panodock.params.protocol import ParamProtocol
@@ -76,7 +74,6 @@ class PipelineParts:
     mqtt: Any = None  # ground.mqtt.MqttBridge
     video: AnnotatedVideo | None = None
     trajectory_path: Path | None = None
-    base_camera: FisheyeCamera | None = None
     detector_ok: bool = True
     distance_ok: bool = True
     calibration_ok: bool = True
@@ -166,23 +163,11 @@ class GroundPipeline:
 
     # -- settings --------------------------------------------------------------------------------
     def _apply_settings(self) -> None:
-        s = PipelineSettings.from_store(self.parts.store)
-        self.settings = s
-        proc = self.parts.processor
-        proc.conf_threshold = s.conf_threshold
-        if isinstance(proc.detector, YoloDetector):
-            proc.detector.conf_threshold = s.conf_threshold
-            proc.detector.iou_threshold = s.iou_threshold
-        cam = proc.camera
-        proc.camera = s.camera(cam.width, cam.height, self.parts.base_camera)
-        proc.tracker.config = s.tracker_config
-        b = self.parts.broadcaster
-        if b is not None:
-            b.max_rate_hz = s.pub_rate_hz
-            b.budget = s.link_budget
-            b.pad_id = s.pad_id
-            b.calibration = replace(b.calibration, cx=proc.camera.cx, cy=proc.camera.cy, radius=proc.camera.radius,
-                                    yaw_offset_deg=s.yaw_deg, range_m=s.range_m)
+        """Read the ``PDG_*`` parameters again; the stages and the sender each take what they use."""
+        self.settings = PipelineSettings.from_store(self.parts.store)
+        self.parts.processor.apply(self.settings)
+        if self.parts.broadcaster is not None:
+            self.parts.broadcaster.apply(self.settings, calibration=self.parts.processor.calibration)
 
     # -- threads ---------------------------------------------------------------------------------
     def _capture_loop(self) -> None:

@@ -8,25 +8,57 @@ and the persons to broadcast (track ids, confidences; every tracked person, held
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
+from ground.calibration import Calibration
 from ground.localization.locate import localize_boxes
+from ground.pipeline.detectors import YoloDetector
 from ground.pipeline.types import CameraFrame, DetectedBox, DistanceEstimator, FrameDetector, ProcessedFrame
 from ground.tracking import Measurement, PersonTracker
 from panodock.fisheye import FisheyeCamera
 from panodock.persons_codec import MAX_PERSONS, PadPerson
 
+if TYPE_CHECKING:
+    from ground.pipeline.settings import PipelineSettings
+
 
 class FrameProcessor:
-    """Detector, distance estimator, calibration and tracker of one pad."""
+    """Detector, distance estimator, calibration and tracker of one pad.
+
+    ``camera`` is the calibration to start with; ``base_camera`` the one the ``PDG_FISH_*`` and
+    ``PDG_CAM_YAW`` parameters override in :meth:`apply` (a calibration file's, or the source's;
+    None: the defaults for the frame size).
+    """
 
     def __init__(self, detector: FrameDetector | None, distance: DistanceEstimator, camera: FisheyeCamera,
-                 tracker: PersonTracker, *, conf_threshold: float = 0.4) -> None:
+                 tracker: PersonTracker, *, conf_threshold: float = 0.4,
+                 base_camera: FisheyeCamera | None = None) -> None:
         self.detector = detector
         self.distance = distance
-        self.camera = camera
+        self.calibration = Calibration(camera)
+        self.base_camera = base_camera
         self.tracker = tracker
         self.conf_threshold = conf_threshold
+
+    @property
+    def camera(self) -> FisheyeCamera:
+        """The camera model in use (that of :attr:`calibration`)."""
+        return self.calibration.camera
+
+    def apply(self, settings: PipelineSettings) -> None:
+        """Take the ``PDG_*`` values the stages use: the confidence and IoU thresholds, the
+        calibration (the base camera with the parameters applied, same frame size) and the tracker's
+        hold time and gate."""
+        cam = self.camera
+        camera = settings.camera(cam.width, cam.height, self.base_camera)
+        if camera != cam:
+            self.calibration = Calibration(camera)
+        self.conf_threshold = settings.conf_threshold
+        if isinstance(self.detector, YoloDetector):
+            self.detector.apply(settings)
+        self.tracker.config = settings.tracker_config
 
     def detect(self, frame: CameraFrame) -> list[DetectedBox]:
         """Boxes of ``frame`` worth localizing (none when there is no detector)."""

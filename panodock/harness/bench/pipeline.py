@@ -128,8 +128,8 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
                                  realtime=True, loop=True)
         broadcaster = PadBroadcaster(link, pad_id=1, budget_bytes_per_s=100000.0, max_rate_hz=60.0)
         gated = _GatedNetworkThenLabels(yolo)
-        processor = FrameProcessor(gated, load_default_model(), camera, PersonTracker())
-        pipeline = GroundPipeline(PipelineParts(source, processor, store, link, broadcaster, base_camera=camera))
+        processor = FrameProcessor(gated, load_default_model(), camera, PersonTracker(), base_camera=camera)
+        pipeline = GroundPipeline(PipelineParts(source, processor, store, link, broadcaster))
 
         def on_frame(pf: Any) -> None:
             sent.append((pf.capture_time, time.monotonic()))
