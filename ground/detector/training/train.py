@@ -13,7 +13,7 @@ from __future__ import annotations
 import json
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -22,6 +22,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from ground.datasets.records import Dataset
 from ground.detector.model.convert import load_weights, model_for_state_dict, save_weights, with_identity_implicit
 from ground.detector.model.model import YoloModel, build_model
 from ground.detector.training.augment import AugmentConfig, multi_resolution_size
@@ -185,19 +186,51 @@ def train(cfg: TrainConfig, *, resume: bool = False,
         torch.set_flush_denormal(False)
 
 
-def _train(cfg: TrainConfig, *, resume: bool, on_step: Callable[[int, float], None] | None) -> TrainResult:
-    from tqdm import tqdm
+@dataclass
+class _Run:
+    """The state of a training run: the network, its loss, optimizer, AMP scaler, EMA and step."""
 
+    cfg: TrainConfig
+    model: YoloModel
+    loss_fn: YoloV7Loss
+    opt: torch.optim.Optimizer
+    scaler: torch.amp.GradScaler
+    ema: ModelEMA | None
+    device: torch.device
+    use_amp: bool
+    step: int = 0
+
+
+def _train(cfg: TrainConfig, *, resume: bool, on_step: Callable[[int, float], None] | None) -> TrainResult:
     torch.set_num_threads(max(1, cfg.threads))
     torch.manual_seed(cfg.seed)
     out = Path(cfg.out_dir)
     out.mkdir(parents=True, exist_ok=True)
     data = load_split(cfg.data, cfg.train_split)
     names = data.names or ("person",)
+    run = _start(cfg, len(names))
+    start_epoch, history = 0, []
+    last = out / "last.pt"
+    if resume:
+        start_epoch, history = _resume(run, last)
+    ds = DetectionDataset(data, image_size=cfg.image_size, augment=cfg.augment, seed=cfg.seed)
+    n_batches = math.ceil(len(ds) / cfg.batch_size)
+    for epoch in range(start_epoch, cfg.epochs):
+        row, stop = _epoch(run, ds, epoch, n_batches, on_step)
+        history.append(row)
+        if stop or (epoch + 1) % max(1, cfg.checkpoint_every) == 0 or epoch + 1 == cfg.epochs:
+            _save_checkpoint(last, run.model, run.ema, run.opt, run.scaler, epoch, run.step, history, cfg)
+        if stop:
+            break
+    weights = _finish(run, data, names, history, out)
+    return TrainResult(tuple(history), weights, last, run.step)
+
+
+def _start(cfg: TrainConfig, num_classes: int) -> _Run:
     device = torch.device(cfg.device)
     if device.type == "cuda" and not torch.cuda.is_available():
         raise ValueError("device cuda was asked for but torch sees no GPU")
-    model = _initial_model(cfg, len(names)).to(device)
+    model = _initial_model(cfg, num_classes).to(device)
     model.train()
     loss_fn = YoloV7Loss(model.head, cfg.loss.scaled(levels=model.head.nl, num_classes=model.num_classes,
                                                         image_size=cfg.image_size))
@@ -205,73 +238,91 @@ def _train(cfg: TrainConfig, *, resume: bool, on_step: Callable[[int, float], No
     use_amp = cfg.amp and device.type == "cuda"
     scaler = torch.amp.GradScaler("cuda", enabled=use_amp)
     ema = ModelEMA(model) if cfg.ema else None
-    start_epoch, step, history = 0, 0, []
-    last = out / "last.pt"
-    if resume:
-        if not last.is_file():
-            raise FileNotFoundError(f"{last}: nothing to resume")
-        ck = torch.load(last, map_location=device, weights_only=True)
-        model.load_state_dict(ck["model"], strict=True)
-        opt.load_state_dict(ck["optimizer"])
-        scaler.load_state_dict(ck["scaler"])
-        if ema is not None and ck.get("ema") is not None:
-            ema.module.load_state_dict(ck["ema"], strict=True)
-            ema.updates = int(ck["ema_updates"])
-        start_epoch, step, history = int(ck["epoch"]) + 1, int(ck["step"]), list(ck["history"])
-    ds = DetectionDataset(data, image_size=cfg.image_size, augment=cfg.augment, seed=cfg.seed)
-    n_batches = math.ceil(len(ds) / cfg.batch_size)
+    return _Run(cfg, model, loss_fn, opt, scaler, ema, device, use_amp)
+
+
+def _resume(run: _Run, last: Path) -> tuple[int, list[dict[str, float]]]:
+    """Load ``last.pt`` into ``run``; the epoch to go on with and the history so far."""
+    if not last.is_file():
+        raise FileNotFoundError(f"{last}: nothing to resume")
+    ck = torch.load(last, map_location=run.device, weights_only=True)
+    run.model.load_state_dict(ck["model"], strict=True)
+    run.opt.load_state_dict(ck["optimizer"])
+    run.scaler.load_state_dict(ck["scaler"])
+    if run.ema is not None and ck.get("ema") is not None:
+        run.ema.module.load_state_dict(ck["ema"], strict=True)
+        run.ema.updates = int(ck["ema_updates"])
+    run.step = int(ck["step"])
+    return int(ck["epoch"]) + 1, list(ck["history"])
+
+
+def _epoch(run: _Run, ds: DetectionDataset, epoch: int, n_batches: int,
+           on_step: Callable[[int, float], None] | None) -> tuple[dict[str, float], bool]:
+    """One pass over the data (or up to ``max_steps``): its history row, and whether to stop."""
+    from tqdm import tqdm
+
+    cfg = run.cfg
+    ds.set_epoch(epoch)
+    gen = torch.Generator().manual_seed(cfg.seed * 1000 + epoch)
+    loader = torch.utils.data.DataLoader(ds, batch_size=cfg.batch_size, shuffle=True, generator=gen,
+                                         num_workers=cfg.workers, collate_fn=collate, drop_last=False)
+    res_rng = np.random.default_rng([cfg.seed, epoch, 7])
+    sums = np.zeros(4)
+    count = 0
     stop = False
-    for epoch in range(start_epoch, cfg.epochs):
-        ds.set_epoch(epoch)
-        gen = torch.Generator().manual_seed(cfg.seed * 1000 + epoch)
-        loader = torch.utils.data.DataLoader(ds, batch_size=cfg.batch_size, shuffle=True, generator=gen,
-                                             num_workers=cfg.workers, collate_fn=collate, drop_last=False)
-        res_rng = np.random.default_rng([cfg.seed, epoch, 7])
-        sums = np.zeros(4)
-        count = 0
-        t0 = time.monotonic()
-        bar = tqdm(loader, desc=f"epoch {epoch + 1}/{cfg.epochs}", disable=not cfg.progress, leave=False)
-        for images, targets in bar:
-            _set_lr(opt, step, epoch, n_batches, cfg)
-            images = images.to(device, non_blocking=True)
-            size = multi_resolution_size(cfg.image_size, res_rng, cfg.augment.multi_resolution, model.max_stride)
-            if size != images.shape[-1]:
-                images = nn.functional.interpolate(images, size=(size, size), mode="bilinear", align_corners=False)
-            with torch.autocast(device_type=device.type, enabled=use_amp):
-                maps = model(images)
-            loss, parts = loss_fn([m.float() for m in maps], targets.to(device), (size, size))
-            opt.zero_grad(set_to_none=True)
-            scaler.scale(loss).backward()
-            scaler.unscale_(opt)
-            nn.utils.clip_grad_norm_(model.parameters(), 10.0)
-            scaler.step(opt)
-            scaler.update()
-            if ema is not None:
-                ema.update(model)
-            step += 1
-            sums += np.array([float(loss.detach()), *parts.cpu().tolist()])
-            count += 1
-            bar.set_postfix(loss=f"{sums[0] / count:.4f}", size=size)
-            if on_step is not None:
-                on_step(step, float(loss))
-            if cfg.max_steps is not None and step >= cfg.max_steps:
-                stop = True
-                break
-        mean = sums / max(1, count)
-        history.append({"epoch": epoch + 1, "loss": float(mean[0]), "box": float(mean[1]), "obj": float(mean[2]),
-                        "cls": float(mean[3]), "lr": float(opt.param_groups[-1]["lr"]),
-                        "seconds": time.monotonic() - t0, "steps": step})
-        if stop or (epoch + 1) % max(1, cfg.checkpoint_every) == 0 or epoch + 1 == cfg.epochs:
-            _save_checkpoint(last, model, ema, opt, scaler, epoch, step, history, cfg)
-        if stop:
+    t0 = time.monotonic()
+    bar = tqdm(loader, desc=f"epoch {epoch + 1}/{cfg.epochs}", disable=not cfg.progress, leave=False)
+    for images, targets in bar:
+        _set_lr(run.opt, run.step, epoch, n_batches, cfg)
+        loss, parts, size = _step(run, images, targets, res_rng)
+        run.step += 1
+        sums += np.array([float(loss.detach()), *parts.cpu().tolist()])
+        count += 1
+        bar.set_postfix(loss=f"{sums[0] / count:.4f}", size=size)
+        if on_step is not None:
+            on_step(run.step, float(loss))
+        if cfg.max_steps is not None and run.step >= cfg.max_steps:
+            stop = True
             break
-    final = ema.module if ema is not None else model
+    mean = sums / max(1, count)
+    row = {"epoch": epoch + 1, "loss": float(mean[0]), "box": float(mean[1]), "obj": float(mean[2]),
+           "cls": float(mean[3]), "lr": float(run.opt.param_groups[-1]["lr"]),
+           "seconds": time.monotonic() - t0, "steps": run.step}
+    return row, stop
+
+
+def _step(run: _Run, images: torch.Tensor, targets: torch.Tensor,
+          res_rng: np.random.Generator) -> tuple[torch.Tensor, torch.Tensor, int]:
+    """One optimizer step on a batch at a random resolution: the loss, its parts and the size."""
+    cfg, model = run.cfg, run.model
+    images = images.to(run.device, non_blocking=True)
+    size = multi_resolution_size(cfg.image_size, res_rng, cfg.augment.multi_resolution, model.max_stride)
+    if size != images.shape[-1]:
+        images = nn.functional.interpolate(images, size=(size, size), mode="bilinear", align_corners=False)
+    with torch.autocast(device_type=run.device.type, enabled=run.use_amp):
+        maps = model(images)
+    loss, parts = run.loss_fn([m.float() for m in maps], targets.to(run.device), (size, size))
+    run.opt.zero_grad(set_to_none=True)
+    run.scaler.scale(loss).backward()
+    run.scaler.unscale_(run.opt)
+    nn.utils.clip_grad_norm_(model.parameters(), 10.0)
+    run.scaler.step(run.opt)
+    run.scaler.update()
+    if run.ema is not None:
+        run.ema.update(model)
+    return loss, parts, size
+
+
+def _finish(run: _Run, data: Dataset, names: Sequence[str], history: list[dict[str, float]], out: Path) -> Path:
+    """Precise batch norms, then ``weights.pth``, ``history.json`` and ``loss.png``; the weights file."""
+    cfg = run.cfg
+    final = run.ema.module if run.ema is not None else run.model
     if cfg.precise_bn_batches > 0:
         loader = torch.utils.data.DataLoader(DetectionDataset(data, image_size=cfg.image_size, seed=cfg.seed),
                                              batch_size=cfg.batch_size, shuffle=False, collate_fn=collate)
-        precise_batchnorm(final, (b for b, _ in zip(loader, range(cfg.precise_bn_batches))), device)
+        precise_batchnorm(final, (b for b, _ in zip(loader, range(cfg.precise_bn_batches))), run.device)
     weights = save_weights(final, out / "weights.pth", names=names, image_size=cfg.image_size,
-                           extra={"epochs": len(history), "steps": step, "seed": cfg.seed})
+                           extra={"epochs": len(history), "steps": run.step, "seed": cfg.seed})
     (out / "history.json").write_text(json.dumps({"config": _config_json(cfg), "history": history}, indent=2))
     try:
         from ground.detector.evaluation.plots import plot_losses
@@ -279,4 +330,4 @@ def _train(cfg: TrainConfig, *, resume: bool, on_step: Callable[[int, float], No
         plot_losses(history, out / "loss.png")
     except ImportError:
         pass
-    return TrainResult(tuple(history), weights, last, step)
+    return weights
