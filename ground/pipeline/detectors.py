@@ -1,9 +1,9 @@
 """Detectors the pipeline can use: the YOLOv7 network through a backend, and an oracle.
 
-- :class:`YoloDetector` adapts :class:`ground.detector.inference.backends.BackendDetector` (torch, ONNX Runtime or
-  TensorRT) to the pipeline: it crops the frame to the fisheye circle's square first (a wide sensor
-  with a round image wastes most of a letterbox otherwise), blacks out what lies outside the circle,
-  and maps the boxes back to the full frame.
+- :class:`YoloDetector` adapts :class:`ground.detector.inference.backends.BackendDetector` (torch,
+  ONNX Runtime or TensorRT) to the pipeline: it crops the frame to the fisheye circle's square first
+  (a wide sensor with a round image wastes most of a letterbox otherwise), blacks out what lies
+  outside the circle, and maps the boxes back to the full frame.
 - :class:`OracleDetector` reads the boxes of synthetic frames from the renderer's labels, with
   optional misses and box noise: the pipeline, its tests and the closed-loop ``camera`` mode then
   run without trained weights. It refuses frames that carry no labels.
@@ -73,7 +73,8 @@ class CircleCrop:
 
 
 class YoloDetector:
-    """A :class:`ground.detector.inference.backends.BackendDetector` behind the pipeline's detector protocol."""
+    """A :class:`ground.detector.inference.backends.BackendDetector` behind the pipeline's
+    :class:`~ground.pipeline.types.FrameDetector` protocol."""
 
     def __init__(self, inner: Any, *, crop: CircleCrop | None = None, name: str = "yolo") -> None:
         self.inner = inner
@@ -175,7 +176,7 @@ def build_yolo_detector(weights: str | Path, *, backend: str = "onnx", input_siz
         else:
             raise DetectorUnavailable(f"{path}: expected .onnx or weights ({', '.join(WEIGHT_SUFFIXES)})")
         inner = bk.BackendDetector(runtime, input_size=input_size, conf_threshold=conf_threshold,
-                            iou_threshold=iou_threshold, classes=(0,))
+                                   iou_threshold=iou_threshold, classes=(0,))
     except DetectorUnavailable:
         raise
     except (bk.BackendUnavailable, OSError, ValueError, RuntimeError) as exc:

@@ -47,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
                                  keep_classes=(0,) if args.person_from_coco else None)
             backend = TorchBackend(model, device=args.device, threads=args.threads)
         det = BackendDetector(backend, input_size=args.img, conf_threshold=args.conf, iou_threshold=args.iou,
-                       classes=tuple(range(len(data.names))) if data.names else None)
+                              classes=tuple(range(len(data.names))) if data.names else None)
         records = data.images[: args.limit] if args.limit else data.images
         report, curves = evaluate(detector_predictor(det), records, data.root, data.names or ("person",),
                                   model_name=args.name or Path(args.weights).stem, conf_threshold=args.conf,

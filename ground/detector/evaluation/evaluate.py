@@ -248,7 +248,8 @@ def evaluate(predict: Predictor, records: Sequence[ImageRecord], root: str, name
 
 
 def detector_predictor(detector: Any, *, eval_conf: float = 0.001, eval_iou: float = 0.65) -> Predictor:
-    """A :data:`Predictor` from a :class:`~ground.detector.inference.backends.BackendDetector` (one forward pass)."""
+    """A :data:`Predictor` from a :class:`~ground.detector.inference.backends.BackendDetector` (one
+    forward pass)."""
     from ground.detector.inference.postprocess import filter_predictions
 
     def predict(images: list[NDArray[np.uint8]]) -> list[tuple[Rows, Rows]]:

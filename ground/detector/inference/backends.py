@@ -3,8 +3,8 @@
 ``TorchBackend`` (CPU, or CUDA with fp16), ``OnnxBackend`` (ONNX Runtime; needs only numpy and
 onnxruntime, no torch) and ``TensorRTBackend`` (an engine built from the ONNX file, when TensorRT
 is installed). Each takes an RGB ``(N, 3, H, W)`` float32 batch in ``[0, 1]`` and returns the
-decoded ``(N, candidates, 5 + classes)`` array; the :class:`BackendDetector` adds letterboxing, NMS and the
-mapping back to original-image pixels. torch is imported only by ``TorchBackend``.
+decoded ``(N, candidates, 5 + classes)`` array; the :class:`BackendDetector` adds letterboxing,
+NMS and the mapping back to original-image pixels. torch is imported only by ``TorchBackend``.
 """
 
 from __future__ import annotations

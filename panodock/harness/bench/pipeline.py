@@ -101,8 +101,8 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     bank = SyntheticSource(seed=seed, size=(size, size), people=(2, 4), prerender=24, realtime=False, loop=True)
     frames = [bank.read() for _ in range(24)]
     camera = bank.camera
-    yolo = YoloDetector(BackendDetector(OnnxBackend(onnx_path), input_size=size), crop=CircleCrop.for_camera(camera),
-                        name="yolo/onnx")
+    yolo = YoloDetector(BackendDetector(OnnxBackend(onnx_path), input_size=size),
+                        crop=CircleCrop.for_camera(camera), name="yolo/onnx")
     _raw_for(yolo, frames, 0.5)  # warm up
     n, elapsed, _ = _raw_for(yolo, frames, 1.0)
     first_rate = n / elapsed
