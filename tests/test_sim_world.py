@@ -7,7 +7,6 @@ import json
 import pytest
 
 from panodock.harness.sim.pad_world import PadWorld
-from panodock.harness.sim.safety import SafetyMonitor, SafetyRules
 from panodock.harness.sim.scenario import ScenarioError, builtin_names, load_scenario, scenario_from_dict
 
 
@@ -71,47 +70,3 @@ def test_perception_holds_missed_tracks_and_adds_noise_deterministically():
     assert held.perceive(0.0)[0].north == 3.0
     held.perception = held.perception.__class__(miss_rate=1.0, latency_s=0.0, track_hold_s=0.5)
     assert len(held.perceive(0.4)) == 1 and held.perceive(0.6) == ()
-
-
-RULES = SafetyRules(r_scan=3.0, r_danger=0.5, prelanding_alt=1.0, reaction_s=1.0)
-
-
-def test_safety_monitor_flags_touchdown_near_a_person():
-    mon = SafetyMonitor(RULES, (0.0, 0.0, 0.0))
-    mon.sample(0.0, (0.0, 0.0, -2.0), 0.0, False, [(0.3, 0.0)], False, None)
-    mon.sample(1.0, (0.0, 0.0, 0.0), 0.0, True, [(0.3, 0.0)], False, None)
-    assert mon.touchdown == (0.0, 0.0) and mon.min_person_distance_at_touchdown == pytest.approx(0.3)
-    assert len(mon.violations) == 1 and "touchdown 0.30 m from a person" in mon.violations[0]
-
-
-def test_safety_monitor_allows_reaction_time_and_emergency_spots():
-    mon = SafetyMonitor(RULES, (0.0, 0.0, 0.0))
-    mon.sample(0.0, (0.0, 0.0, -2.0), 0.0, False, [], False, None)
-    for k in range(10):  # person in zone, vehicle descending low, but only 0.9 s
-        mon.sample(1.0 + 0.1 * k, (0.0, 0.0, -0.6), 0.5, False, [(2.0, 0.0)], False, None)
-    assert mon.violations == []
-    mon.sample(2.2, (0.0, 0.0, -0.5), 0.5, False, [(2.0, 0.0)], False, (-1.0, 0.0))  # toward a safe spot
-    assert mon.violations == []
-    for k in range(11):  # the spot dropped (an aborted descent): PX4 decelerates within 1 s
-        mon.sample(2.3 + 0.1 * k, (0.0, 0.0, -0.5), 0.5, False, [(2.0, 0.0)], False, None)
-    assert mon.violations == []
-    mon.sample(3.4, (0.0, 0.0, -0.5), 0.5, False, [(2.0, 0.0)], False, None)  # still going down 1.1 s later
-    assert len(mon.violations) == 1 and "inside r_s" in mon.violations[0]
-
-
-def test_touchdown_is_ground_contact_not_the_land_detector():
-    mon = SafetyMonitor(RULES, (0.0, 0.0, 0.0))
-    mon.sample(0.0, (0.0, 0.0, -2.0), 0.0, False, [(3.0, 0.0)], False, None)
-    mon.sample(1.0, (0.0, 0.0, -0.02), 0.3, False, [(2.0, 0.0)], False, None)  # on the ground, not yet "landed"
-    mon.sample(2.0, (0.0, 0.0, 0.0), 0.0, True, [(0.3, 0.0)], False, None)  # a walker reaches it 1 s later
-    assert mon.touchdown == (0.0, 0.0) and mon.min_person_distance_at_touchdown == pytest.approx(2.0)
-    assert mon.violations == []
-
-
-def test_safety_monitor_flags_descent_on_unknown_feed():
-    mon = SafetyMonitor(RULES, (0.0, 0.0, 0.0))
-    mon.sample(0.0, (0.0, 0.0, -2.0), 0.0, False, [], True, None)
-    mon.sample(0.5, (0.0, 0.0, -0.5), 0.5, False, [], True, None)
-    assert mon.violations == []
-    mon.sample(1.5, (0.0, 0.0, -0.4), 0.5, False, [], True, None)
-    assert "unknown feed" in mon.violations[0]

@@ -8,6 +8,7 @@ D = 0: the body cannot go below it and does not slide on it. Pure Python floats,
 from __future__ import annotations
 
 import math
+import random
 from dataclasses import dataclass
 
 GRAVITY = 9.80665
@@ -123,12 +124,59 @@ def wrap_pi(angle: float) -> float:
     return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
+@dataclass(frozen=True)
+class WindConfig:
+    """Mean wind (m/s, blowing from ``from_deg`` degrees from north), gusts (std m/s per horizontal
+    axis, a third of it vertically, correlation time s), linear rotor drag (1/s), and how fast PX4's
+    velocity-loop integrator (MPC_XY_VEL_I_ACC) takes up a steady push (time constant s)."""
+
+    speed: float = 0.0
+    from_deg: float = 0.0
+    gust_std: float = 0.0
+    gust_tau_s: float = 2.0
+    drag: float = 0.35
+    integrator_tau_s: float = 2.5
+
+
+class WindModel:
+    """The push of the air on the body as an acceleration, less what PX4's integrator has already
+    learnt to cancel: a steady wind costs a transient, gusts move the vehicle. Seeded, no clock."""
+
+    def __init__(self, config: WindConfig, rng: random.Random) -> None:
+        self.config, self._rng = config, rng
+        a = math.radians(config.from_deg)
+        self._mean = (-config.speed * math.cos(a), -config.speed * math.sin(a), 0.0)
+        self._gust = [0.0, 0.0, 0.0]
+        self._learnt = [0.0, 0.0, 0.0]
+
+    @property
+    def air_velocity(self) -> Vec3:
+        return (self._mean[0] + self._gust[0], self._mean[1] + self._gust[1], self._gust[2])
+
+    def disturbance(self, dt: float, velocity: Vec3, on_ground: bool) -> Vec3:
+        c = self.config
+        decay = math.exp(-dt / c.gust_tau_s) if c.gust_tau_s > 0 else 0.0
+        for i, std in enumerate((c.gust_std, c.gust_std, c.gust_std / 3.0)):
+            self._gust[i] = self._gust[i] * decay + std * math.sqrt(1.0 - decay * decay) * self._rng.gauss(0.0, 1.0)
+        if on_ground:  # PX4 resets the integrator on the ground
+            self._learnt = [0.0, 0.0, 0.0]
+            return (0.0, 0.0, 0.0)
+        air = self.air_velocity
+        push = [c.drag * (air[i] - velocity[i]) for i in range(3)]
+        k = min(1.0, dt / c.integrator_tau_s) if c.integrator_tau_s > 0 else 1.0
+        out = []
+        for i in range(3):
+            self._learnt[i] += (push[i] - self._learnt[i]) * k
+            out.append(push[i] - self._learnt[i])
+        return (out[0], out[1], out[2])
+
+
 class PointMassBody:
     """True state of the vehicle: position, velocity, last acceleration and heading (NED, m, rad)."""
 
     GROUND_D = 0.0
 
-    def __init__(self, position: Vec3 = (0.0, 0.0, 0.0), yaw: float = 0.0) -> None:
+    def __init__(self, position: Vec3 = (0.0, 0.0, 0.0), yaw: float = 0.0, wind: WindModel | None = None) -> None:
         if position[2] > self.GROUND_D:
             raise ValueError(f"start position D={position[2]} is below the ground (D=0)")
         self.position: Vec3 = position
@@ -137,6 +185,7 @@ class PointMassBody:
         self.yaw = yaw
         self.yaw_rate = 0.0
         self.on_ground = position[2] >= self.GROUND_D
+        self.wind = wind
 
     def step(self, dt: float, accel_cmd: Vec3 | None, yaw_rate_cmd: float = 0.0) -> None:
         """Advance ``dt`` seconds; ``accel_cmd`` None means motors off (free fall)."""
@@ -153,7 +202,12 @@ class PointMassBody:
             self.acceleration = (0.0, 0.0, 0.0)
             self.position = (x, y, self.GROUND_D)
             self.yaw_rate = 0.0
+            if self.wind is not None:
+                self.wind.disturbance(dt, self.velocity, True)
             return
+        if self.wind is not None and accel_cmd is not None:
+            dx, dy, dz = self.wind.disturbance(dt, self.velocity, False)
+            ax, ay, az = ax + dx, ay + dy, az + dz
         vx2, vy2, vz2 = vx + ax * dt, vy + ay * dt, vz + az * dt
         x2 = x + 0.5 * (vx + vx2) * dt
         y2 = y + 0.5 * (vy + vy2) * dt

@@ -19,7 +19,7 @@ from panodock.harness.px4.dynamics import Vec3
 class EstimatorNoise:
     """Stationary bias std (m) and correlation time (s) per axis group, white noise std."""
 
-    xy_bias_std: float = 0.7
+    xy_bias_std: float = 0.7  # --noise defaults (SIH); GPS-grade: see scenario.REALISTIC_VEHICLE
     xy_bias_tau: float = 10.0
     z_bias_std: float = 0.5
     z_bias_tau: float = 15.0
@@ -38,6 +38,12 @@ class PositionEstimator:
         self.velocity: Vec3 = (0.0, 0.0, 0.0)
 
     @property
+    def horizontal_accuracy(self) -> float:
+        """What EKF2 would report as pos_horiz_accuracy / GPS eph (m, 1 sigma radial): the stationary
+        horizontal error scale (0 for a perfect estimate)."""
+        return 0.0 if self._rng is None else math.sqrt(2.0) * self._noise.xy_bias_std
+
+    @property
     def bias(self) -> Vec3:
         return (self._bias[0], self._bias[1], self._bias[2])
 
@@ -49,7 +55,7 @@ class PositionEstimator:
         n = self._noise
         for i in range(3):
             std, tau = (n.z_bias_std, n.z_bias_tau) if i == 2 else (n.xy_bias_std, n.xy_bias_tau)
-            decay = math.exp(-dt / tau)
+            decay = math.exp(-dt / tau) if tau > 0 else 0.0
             self._bias[i] = self._bias[i] * decay + std * math.sqrt(1.0 - decay * decay) * rng.gauss(0.0, 1.0)
         g, b, ps, vs = rng.gauss, self._bias, n.position_std, n.velocity_std
         x, y, z = true_position

@@ -25,11 +25,13 @@ from panodock.harness.px4.dynamics import (
     PointMassBody,
     TakeoffRamp,
     Vec3,
+    WindConfig,
+    WindModel,
     acceleration_command,
     velocity_command,
     wrap_pi,
 )
-from panodock.harness.px4.estimator import PositionEstimator
+from panodock.harness.px4.estimator import EstimatorNoise, PositionEstimator
 from panodock.harness.px4.land_detector import LandDetector
 from panodock.harness.px4.modes import FlightMode, StatusText
 from panodock.harness.px4.navigator import NavOutput, Px4Navigator
@@ -62,7 +64,10 @@ class Px4Model:
     params
         PX4 parameter overrides (names of :mod:`panodock.harness.px4.params`).
     seed, noise
-        With ``noise`` the position estimate drifts and jitters (seeded by ``seed``).
+        With ``noise`` the position estimate drifts and jitters (seeded by ``seed``); an
+        :class:`EstimatorNoise` gives the magnitudes.
+    wind
+        Wind and gusts on the body (:class:`WindConfig`), seeded by ``seed``; None: still air.
     boot_time
         Time of boot (the clock's time in the shell).
     prearm_delay
@@ -83,7 +88,8 @@ class Px4Model:
         params: Mapping[str, float] | None = None,
         *,
         seed: int = 0,
-        noise: bool = False,
+        noise: bool | EstimatorNoise = False,
+        wind: WindConfig | None = None,
         boot_time: float = 0.0,
         prearm_delay: float = 4.0,
         physics_dt: float = 0.01,
@@ -98,8 +104,9 @@ class Px4Model:
         self.params = Px4ParamSet(params)
         self.physics_dt = float(physics_dt)
         self.home_global = home_global
-        self._body = PointMassBody()
-        self._est = PositionEstimator(random.Random(seed) if noise else None)
+        self._body = PointMassBody(wind=None if wind is None else WindModel(wind, random.Random(f"wind-{seed}")))
+        self._est = PositionEstimator(random.Random(seed) if noise else None,
+                                      noise if isinstance(noise, EstimatorNoise) else None)
         self._battery = BatteryModel(flight_time_s=battery_flight_time_s)
         self._land = LandDetector()
         self._ramp = TakeoffRamp()

@@ -18,13 +18,13 @@ from air.pad_feed import PadStatus, judge_feed
 from air.parameters import AIR_PARAMS
 from air.vehicle import setpoint_fields
 from panodock.dialect import mavlink
-from panodock.px4 import LANDED_STATE_ON_GROUND, battery_low
+from panodock.px4 import MAIN_OFFBOARD, battery_low
 from panodock.persons_codec import PadPerson, PersonsFrame, quantize_position
 from panodock.harness.sim.pad_world import PadWorld
 from panodock.harness.px4.model import Px4Model
 from panodock.harness.sim.result import SimResult, Track
 from panodock.harness.sim.safety import SafetyMonitor, SafetyRules
-from panodock.harness.sim.scenario import Scenario
+from panodock.harness.sim.scenario import Scenario, px4_options
 
 PHYSICS_DT = 0.01
 TICK_DT = 0.05  # the companion's FSM rate (20 Hz), also the setpoint rate
@@ -45,10 +45,10 @@ def run_lockstep(scenario: Scenario, *, seed: int, mission_factory: Callable, re
     values = AIR_PARAMS.defaults() | scenario.params
     config = mission_config(values, pad_position=PAD, waypoints=scenario.waypoints)
     mission = mission_factory(config)
-    model = Px4Model(seed=seed, physics_dt=PHYSICS_DT)
+    model = Px4Model(seed=seed, physics_dt=PHYSICS_DT, **px4_options(scenario.vehicle))
     model.set_battery(scenario.battery)
     world = PadWorld(scenario, seed=seed)
-    monitor = SafetyMonitor(SafetyRules(values["PDA_R_SCAN"], values["PDA_R_DANGER"], values["PDA_PRELAND_ALT"]), PAD)
+    monitor = SafetyMonitor(SafetyRules.from_params(values), PAD)
     track = Track()
     healthy = PadStatus(0.0, mavlink.PANODOCK_PAD_HEALTH_HEALTHY, 0, 30.0, 0)
     sick = PadStatus(0.0, mavlink.PANODOCK_PAD_HEALTH_UNHEALTHY, mavlink.PANODOCK_PAD_FAULT_CAMERA_STALLED, 0.0, 0)
@@ -61,9 +61,10 @@ def run_lockstep(scenario: Scenario, *, seed: int, mission_factory: Callable, re
     def sample(t: float) -> None:
         people = world.truth(t)
         true_pos = model.true_position_ned
-        monitor.sample(t, true_pos, model.true_velocity_ned[2], model.landed_state == LANDED_STATE_ON_GROUND,
+        world.note_vehicle(t, true_pos, mission.target_spot)  # the pad hears the reported spot
+        monitor.sample(t, true_pos, model.true_velocity_ned, model.armed,
                        [(n, e) for _, n, e in people], not world.pad_sends(t) or not world.pad_healthy(t),
-                       mission.target_spot)
+                       offboard=model.main_mode == MAIN_OFFBOARD)
         if record:
             track.t.append(t)
             track.vehicle.append(true_pos)
@@ -115,7 +116,7 @@ def run_lockstep(scenario: Scenario, *, seed: int, mission_factory: Callable, re
             world.note_state(state, t)
             if state != states[-1]:
                 states.append(state)
-            if mission.outcome in ("landed", "pilot", "aborted"):
+            if mission.outcome in ("landed", "pilot", "aborted") and monitor.settled(t):
                 break
         if t + 1e-9 >= next_sample:
             next_sample += SAMPLE_DT

@@ -1,5 +1,6 @@
-"""The simulated world around the pad (pure, seeded): people's true positions, the truth-mode
-perception error model, and the scenario's events, on simulated time.
+"""The simulated world around the pad (pure, seeded): people's true positions (also people who
+walk to the landing spot or under the vehicle), the truth-mode perception error model, and the
+scenario's events, on simulated time.
 
 Both the socket closed loop (a simulated pad broadcasting over UDP) and the lockstep Monte Carlo
 harness use this same world, so they see the same people the same way.
@@ -14,6 +15,7 @@ from panodock.persons_codec import PadPerson
 from panodock.harness.sim.scenario import Scenario, ScenarioEvent
 
 PHANTOM_TRACK_BASE = 200
+CHURN_TRACK_BASE = 100  # new ids after a track-id change: 100..189
 
 
 class PadWorld:
@@ -24,6 +26,14 @@ class PadWorld:
         self._state_entered: dict[str, float] = {"start": 0.0}
         self._fired: set[int] = set()
         self._last_seen: dict[int, tuple[float, PadPerson]] = {}
+        self._rng2 = random.Random(f"world-{seed}")  # the realism knobs' own draws (the base ones unchanged)
+        self._seekers: dict[int, tuple[float, float, float]] = {}
+        self._occluded_until: dict[int, float] = {}
+        self._biases: dict[int, tuple[float, float]] = {}
+        self._ids: dict[int, int] = {}
+        self._ghosts: list[tuple[float, PadPerson]] = []
+        self._next_churn = 0
+        self._phantom_list: list[tuple[float, PadPerson]] = []
 
     # -- triggers and events -------------------------------------------------------------------
     def note_state(self, state: str, t: float) -> None:
@@ -67,39 +77,117 @@ class PadWorld:
         return not self.active("pad_unhealthy", t)
 
     # -- people ----------------------------------------------------------------------------------
+    def note_vehicle(self, t: float, position: tuple[float, float, float],
+                     spot: tuple[float, float] | None) -> None:
+        """What the real pad knows of the vehicle (its true pose as the camera sees it, and the
+        landing spot the air unit reports): people who seek the spot or the vehicle walk there.
+        Call at a steady rate on a monotonic clock."""
+        targets = {"vehicle": (position[0], position[1]), "spot": spot if spot is not None else (0.0, 0.0)}
+        for person in self.scenario.people:
+            if person.seek is None:
+                continue
+            start = self.trigger_time(person.start_on)
+            if start is None or t < start + person.seek_after_s:
+                continue
+            last = self._seekers.get(person.id)
+            if last is None:
+                self._seekers[person.id] = (t, *person.position(t - start))
+                continue
+            t0, n, e = last
+            goal = targets[person.seek]
+            gap = math.hypot(goal[0] - n, goal[1] - e)
+            step = min(gap, person.speed * max(0.0, t - t0))
+            if gap > 1e-9:
+                n, e = n + (goal[0] - n) * step / gap, e + (goal[1] - e) * step / gap
+            self._seekers[person.id] = (t, n, e)
+
     def truth(self, t: float) -> list[tuple[int, float, float]]:
-        """(id, north, east) of every person in the pad frame at ``t``."""
+        """(id, north, east) of every person in the pad frame at ``t`` (a seeker: where it is now)."""
         out = []
         for person in self.scenario.people:
+            seeking = self._seekers.get(person.id)
+            if seeking is not None:
+                out.append((person.id, seeking[1], seeking[2]))
+                continue
             start = self.trigger_time(person.start_on)
             north, east = person.position(None if start is None else t - start)
             out.append((person.id, north, east))
         return out
 
+    def _occluded(self, pid: int, t: float) -> bool:
+        cfg = self.perception
+        if cfg.occlusion_rate_hz <= 0:
+            return False
+        until = self._occluded_until.get(pid, -math.inf)
+        if t < until:
+            return True
+        if self._rng2.random() < cfg.occlusion_rate_hz / cfg.rate_hz:
+            self._occluded_until[pid] = t + self._rng2.uniform(cfg.occlusion_min_s, cfg.occlusion_max_s)
+            return True
+        return False
+
+    def _bias(self, pid: int) -> tuple[float, float]:
+        """(distance m, bearing rad) bias of one person, drawn once."""
+        cfg = self.perception
+        if pid not in self._biases:
+            self._biases[pid] = (self._rng2.gauss(0.0, cfg.distance_bias_std) if cfg.distance_bias_std > 0 else 0.0,
+                                 math.radians(self._rng2.gauss(0.0, cfg.bearing_bias_std_deg))
+                                 if cfg.bearing_bias_std_deg > 0 else 0.0)
+        return self._biases[pid]
+
+    def _track_id(self, pid: int, t: float) -> int:
+        cfg = self.perception
+        if cfg.id_churn_rate_hz > 0 and self._rng2.random() < cfg.id_churn_rate_hz / cfg.rate_hz:
+            if pid in self._last_seen:  # the old track lingers as the tracker holds it
+                self._ghosts.append(self._last_seen.pop(pid))
+            self._ids[pid] = CHURN_TRACK_BASE + self._next_churn % 90
+            self._next_churn += 1
+        return self._ids.get(pid, pid & 0xFF)
+
     def perceive(self, t: float) -> tuple[PadPerson, ...]:
-        """What the pad reports for the frame captured at ``t - latency``: misses, noise, phantoms,
-        and tracks held for ``track_hold_s`` after a miss (as the ground unit's tracker does)."""
+        """What the pad reports for the frame captured at ``t - latency``: misses (independent and
+        in occlusion bursts), noise and per-person bias, phantoms, track-id churn, and tracks held
+        for ``track_hold_s`` after a miss (as the ground unit's tracker does)."""
         cfg = self.perception
         rng = self._rng
         seen: list[PadPerson] = []
         for pid, north, east in self.truth(t - cfg.latency_s):
             d = math.hypot(north, east)
             person = None
-            if d <= cfg.range_m:
+            track_id = self._track_id(pid, t)
+            if d <= cfg.range_m and not self._occluded(pid, t):
                 far = cfg.miss_rate if cfg.miss_rate_far is None else cfg.miss_rate_far
                 p_miss = cfg.miss_rate + (far - cfg.miss_rate) * min(d / cfg.range_m, 1.0)
                 if rng.random() >= p_miss:
-                    d_est = max(0.0, d * (1.0 + rng.gauss(0.0, cfg.distance_noise)))
-                    bearing = math.atan2(east, north) + math.radians(rng.gauss(0.0, cfg.bearing_noise_deg))
+                    d_bias, b_bias = self._bias(pid)
+                    d_est = max(0.0, (d + d_bias) * (1.0 + rng.gauss(0.0, cfg.distance_noise)))
+                    bearing = math.atan2(east, north) + b_bias + math.radians(rng.gauss(0.0, cfg.bearing_noise_deg))
                     person = PadPerson(d_est * math.cos(bearing), d_est * math.sin(bearing),
-                                       confidence=0.5 + 0.5 * rng.random(), track_id=pid & 0xFF)
+                                       confidence=0.5 + 0.5 * rng.random(), track_id=track_id)
             if person is not None:
                 self._last_seen[pid] = (t, person)
                 seen.append(person)
             elif pid in self._last_seen and t - self._last_seen[pid][0] <= cfg.track_hold_s:
                 seen.append(self._last_seen[pid][1])
+        self._ghosts = [g for g in self._ghosts if t - g[0] <= cfg.track_hold_s]
+        seen.extend(person for _, person in self._ghosts)
         if cfg.false_positive_rate > 0 and rng.random() < cfg.false_positive_rate:
             d, bearing = rng.uniform(0.5, cfg.range_m), rng.uniform(-math.pi, math.pi)
             seen.append(PadPerson(d * math.cos(bearing), d * math.sin(bearing), confidence=0.45,
                                   track_id=PHANTOM_TRACK_BASE + rng.randrange(50)))
+        seen.extend(self._phantoms(t))
         return tuple(seen)
+
+    def _phantoms(self, t: float) -> list[PadPerson]:
+        """Persistent false detections: a fixed point reported for a while (a bin, a shadow)."""
+        cfg = self.perception
+        if cfg.phantom_rate_hz <= 0:
+            return []
+        rng = self._rng2
+        if rng.random() < cfg.phantom_rate_hz / cfg.rate_hz:
+            d, bearing = rng.uniform(0.5, cfg.range_m), rng.uniform(-math.pi, math.pi)
+            self._phantom_list.append((t + rng.uniform(cfg.phantom_min_s, cfg.phantom_max_s),
+                                       PadPerson(d * math.cos(bearing), d * math.sin(bearing), confidence=0.55,
+                                                 track_id=PHANTOM_TRACK_BASE + 50 + rng.randrange(50))))
+        self._phantom_list = [(end, p) for end, p in self._phantom_list if t < end]
+        return [p for _, p in self._phantom_list]

@@ -19,6 +19,24 @@ Event actions: ``pad_silent`` (the pad sends nothing), ``pad_unhealthy`` (status
 ``spoof_clear`` (the pad goes silent and an unsigned sender claims "nobody here"),
 ``battery`` (``value``: set the battery fraction), ``pilot_mode`` (``value``: a PX4 main mode, e.g.
 3 = POSCTL: the pilot takes over).
+
+World realism knobs (all off by default, so a scenario without them is what it always was; the
+``REALISTIC_*`` presets below give the measured or published magnitudes, and ``--world realistic``
+Monte Carlo draws around them):
+
+* a person may ``"seek": "spot"`` (walk to the landing spot the air unit reports to the pad, or
+  the pad when it reports none) or ``"seek": "vehicle"`` (walk under the vehicle's true position),
+  at ``"speed"`` m/s, from ``"seek_after_s"`` seconds after its ``start_on`` trigger;
+* ``perception``: besides independent per-frame misses and white noise, ``occlusion_rate_hz``
+  (bursts per person per second) of ``occlusion_min_s``..``occlusion_max_s`` with every frame
+  missed; ``distance_bias_std`` (m) and ``bearing_bias_std_deg``, drawn once per person and kept;
+  ``id_churn_rate_hz`` (per person: the tracker gives it a new id, the old track lingers
+  ``track_hold_s``); ``phantom_rate_hz`` (persistent phantoms at a fixed point for
+  ``phantom_min_s``..``phantom_max_s``), besides the one-frame ``false_positive_rate``;
+* ``vehicle``: PX4's estimate error (``xy_bias_std``/``z_bias_std`` m, stationary standard deviation
+  per axis of a slowly varying bias with correlation times ``xy_bias_tau_s``/``z_bias_tau_s``, plus
+  white ``position_std``/``velocity_std``) and wind (``wind_speed`` m/s from ``wind_dir_deg``,
+  gusts of ``gust_std`` m/s with correlation time ``gust_tau_s``, linear rotor drag ``drag`` 1/s).
 """
 
 from __future__ import annotations
@@ -43,6 +61,9 @@ class PersonPath:
     id: int
     path: tuple[tuple[float, float, float], ...]  # (t, north, east)
     start_on: str = "start"
+    seek: str | None = None  # "spot" | "vehicle": walks there (the world moves it), else the path
+    speed: float = 1.2  # m/s while seeking
+    seek_after_s: float = 0.0  # seeking starts this long after the trigger
 
     def position(self, since_trigger: float | None) -> tuple[float, float]:
         pts = self.path
@@ -86,6 +107,57 @@ class PerceptionConfig:
     latency_s: float = 0.04  # capture to send
     track_hold_s: float = 1.0  # a missed person is still reported this long (the ground tracker)
     rate_hz: float = 30.0
+    occlusion_rate_hz: float = 0.0  # bursts per person per second in which every frame misses
+    occlusion_min_s: float = 0.5
+    occlusion_max_s: float = 3.0
+    distance_bias_std: float = 0.0  # m, drawn once per person
+    bearing_bias_std_deg: float = 0.0  # drawn once per person
+    id_churn_rate_hz: float = 0.0  # per person: a new track id (the old track lingers track_hold_s)
+    phantom_rate_hz: float = 0.0  # persistent phantoms appearing per second
+    phantom_min_s: float = 0.5
+    phantom_max_s: float = 5.0
+
+
+@dataclass(frozen=True)
+class VehicleWorld:
+    """PX4's estimate error and the wind (all zero: a perfect estimate in still air)."""
+
+    xy_bias_std: float = 0.0  # m per axis, stationary std of the slowly varying horizontal bias
+    xy_bias_tau_s: float = 60.0
+    z_bias_std: float = 0.0
+    z_bias_tau_s: float = 30.0
+    position_std: float = 0.02  # white, m (only with a bias on)
+    velocity_std: float = 0.03  # white, m/s (only with a bias on)
+    wind_speed: float = 0.0  # m/s, mean
+    wind_dir_deg: float = 0.0  # where it blows from, degrees from north
+    gust_std: float = 0.0  # m/s per horizontal axis
+    gust_tau_s: float = 2.0
+    drag: float = 0.35  # 1/s: linear rotor drag of a small multicopter
+
+    @property
+    def drifts(self) -> bool:
+        return self.xy_bias_std > 0.0 or self.z_bias_std > 0.0
+
+    @property
+    def windy(self) -> bool:
+        return self.wind_speed > 0.0 or self.gust_std > 0.0
+
+
+# Measured or published magnitudes, with their sources:
+# perception: the paper's XGBoost distance MAE 0.199 m (Table "tuned"; Gaussian MAE = 0.8 sigma, so
+# sigma ~ 0.25 m in all = 0.2 m per person + 5 % white) and its localization cosine similarity
+# 0.922-0.963 (E[cos e] = exp(-sigma^2 / 2): bearing sigma 15.6-23 deg, here 15 deg per person +
+# 13 deg white = 20 deg); occlusion bursts of 0.5-3 s.
+REALISTIC_PERCEPTION = PerceptionConfig(
+    miss_rate=0.05, miss_rate_far=0.25, range_m=8.0, distance_noise=0.05, bearing_noise_deg=13.0,
+    false_positive_rate=0.01, latency_s=0.08, track_hold_s=1.0, occlusion_rate_hz=0.05,
+    distance_bias_std=0.2, bearing_bias_std_deg=15.0, id_churn_rate_hz=0.05, phantom_rate_hz=0.02)
+# vehicle: GPS-grade EKF2 error, horizontal 0.5-2 m (sigma 0.8 m per axis: radial median 0.94 m,
+# 95 % 1.96 m; PX4 SIH shows 0.4-0.7 m p95, a u-blox M8N datasheet 2.5 m CEP), vertical +-1 m
+# (95 %, sigma 0.5 m; SIH +-0.85 m), varying over tens of seconds; wind 4 m/s mean with 25 %
+# turbulence intensity (low-altitude Dryden / MIL-F-8785C magnitudes).
+REALISTIC_VEHICLE = VehicleWorld(xy_bias_std=0.8, xy_bias_tau_s=60.0, z_bias_std=0.5, z_bias_tau_s=30.0,
+                                 wind_speed=4.0, gust_std=1.0, gust_tau_s=2.0)
 
 
 @dataclass(frozen=True)
@@ -97,6 +169,7 @@ class Scenario:
     people: tuple[PersonPath, ...] = ()
     events: tuple[ScenarioEvent, ...] = ()
     perception: PerceptionConfig = PerceptionConfig()
+    vehicle: VehicleWorld = VehicleWorld()
     battery: float = 1.0
     waypoints: tuple[tuple[float, float, float], ...] = ()  # N/E/D offsets from the pad
     expect: dict[str, Any] = field(default_factory=dict)
@@ -130,11 +203,21 @@ def _number(value: Any, where: str, *, minimum: float | None = None) -> float:
     return float(value)
 
 
+def _knobs(section: Any, cls: type, where: str) -> dict[str, float]:
+    if not isinstance(section, dict):
+        raise ScenarioError(f"{where} must be an object")
+    fields = cls.__dataclass_fields__
+    bad = set(section) - set(fields)
+    if bad:
+        raise ScenarioError(f"{where}: unknown {where.rsplit(' ', 1)[-1]} keys {sorted(bad)} (known: {sorted(fields)})")
+    return {k: _number(v, f"{where}.{k}", minimum=0) for k, v in section.items()}
+
+
 def scenario_from_dict(body: Any, *, source: str = "<memory>") -> Scenario:
     if not isinstance(body, dict) or not isinstance(body.get("name"), str):
         raise ScenarioError(f"{source}: a scenario is a JSON object with a 'name'")
     known = {"name", "description", "duration_s", "params", "people", "events", "perception",
-             "battery", "waypoints", "expect"}
+             "battery", "waypoints", "expect", "vehicle"}
     unknown = set(body) - known
     if unknown:
         raise ScenarioError(f"{source}: unknown keys {sorted(unknown)} (known: {sorted(known)})")
@@ -158,7 +241,12 @@ def scenario_from_dict(body: Any, *, source: str = "<memory>") -> Scenario:
         pid = person.get("id", i + 1)
         if isinstance(pid, bool) or not isinstance(pid, int) or not 0 <= pid <= 255:
             raise ScenarioError(f"{where}.id: expected an integer 0..255, got {pid!r}")
-        people.append(PersonPath(pid, tuple(pts), str(person.get("start_on", "start"))))
+        seek = person.get("seek")
+        if seek not in (None, "spot", "vehicle"):
+            raise ScenarioError(f"{where}.seek: expected 'spot' or 'vehicle', got {seek!r}")
+        people.append(PersonPath(pid, tuple(pts), str(person.get("start_on", "start")), seek,
+                                 _number(person.get("speed", 1.2), f"{where}.speed", minimum=0),
+                                 _number(person.get("seek_after_s", 0.0), f"{where}.seek_after_s", minimum=0)))
     events = []
     for i, event in enumerate(body.get("events", [])):
         where = f"{source}: events[{i}]"
@@ -173,12 +261,8 @@ def scenario_from_dict(body: Any, *, source: str = "<memory>") -> Scenario:
     perception = body.get("perception", {})
     if not isinstance(perception, dict):
         raise ScenarioError(f"{source}: 'perception' must be an object")
-    fields = PerceptionConfig.__dataclass_fields__
-    bad = set(perception) - set(fields)
-    if bad:
-        raise ScenarioError(f"{source}: unknown perception keys {sorted(bad)} (known: {sorted(fields)})")
-    perception_cfg = PerceptionConfig(**{k: _number(v, f"{source}: perception.{k}", minimum=0)
-                                         for k, v in perception.items()})
+    perception_cfg = PerceptionConfig(**_knobs(perception, PerceptionConfig, f"{source}: perception"))
+    vehicle_cfg = VehicleWorld(**_knobs(body.get("vehicle", {}), VehicleWorld, f"{source}: vehicle"))
     params = body.get("params", {})
     if not isinstance(params, dict):
         raise ScenarioError(f"{source}: 'params' must be an object of PDA_* values")
@@ -193,5 +277,20 @@ def scenario_from_dict(body: Any, *, source: str = "<memory>") -> Scenario:
     return Scenario(name=body["name"], description=str(body.get("description", "")),
                     duration_s=_number(body.get("duration_s", 120.0), f"{source}: duration_s", minimum=1),
                     params={str(k): v for k, v in params.items()}, people=tuple(people), events=tuple(events),
-                    perception=perception_cfg, battery=_number(body.get("battery", 1.0), f"{source}: battery", minimum=0),
+                    perception=perception_cfg, vehicle=vehicle_cfg, battery=_number(body.get("battery", 1.0), f"{source}: battery", minimum=0),
                     waypoints=tuple(waypoints), expect=dict(expect), source=source)
+
+
+def px4_options(vehicle: VehicleWorld) -> dict[str, Any]:
+    """``Px4Model`` keyword arguments for a scenario's estimate error and wind."""
+    from panodock.harness.px4.dynamics import WindConfig
+    from panodock.harness.px4.estimator import EstimatorNoise
+
+    options: dict[str, Any] = {}
+    if vehicle.drifts:
+        options["noise"] = EstimatorNoise(vehicle.xy_bias_std, vehicle.xy_bias_tau_s, vehicle.z_bias_std,
+                                          vehicle.z_bias_tau_s, vehicle.position_std, vehicle.velocity_std)
+    if vehicle.windy:
+        options["wind"] = WindConfig(vehicle.wind_speed, vehicle.wind_dir_deg, vehicle.gust_std, vehicle.gust_tau_s,
+                                     vehicle.drag)
+    return options
