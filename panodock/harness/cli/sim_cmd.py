@@ -3,6 +3,7 @@
     panodock sim --scenario person_stays --plot out/demo.png     # real time, prints the outcome
     panodock sim --scenario clear --lockstep --json               # as fast as the CPU allows
     panodock sim --monte-carlo 1000 --seed 1 --json               # randomized runs, lockstep
+    panodock sim --monte-carlo 500 --world realistic --seeds dev  # the realistic world, dev seeds
     panodock sim vehicle --url udpout:127.0.0.1:14540             # a simulated PX4 on its own
     panodock sim --scenario clear --lockstep --faults "pad:loss=0.3,delay=0.2;fcu:loss=0.1"
     panodock sim --scenario clear --lockstep --restart pad:LANDING+0.5/3  # kill the pad, restart 3 s later
@@ -51,6 +52,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--algorithm", choices=("ours", "paper", "both"), default="both",
                    help="with --monte-carlo: which mission algorithm(s) to run")
     p.add_argument("--workers", type=int, default=0, help="with --monte-carlo: processes (0 = all cores)")
+    p.add_argument("--world", choices=("easy", "realistic"), default="easy",
+                   help="with --monte-carlo: the original scenario distribution (easy, the same scenarios for "
+                        "the same seeds) or the realistic world (estimate drift, wind, occlusion, per-person bias, "
+                        "id churn, persistent phantoms, runners, people at the spot, crowds up to 20)")
+    p.add_argument("--seeds", choices=("dev", "eval"), default="dev",
+                   help="with --monte-carlo: development seeds (for fixing) or the held-out evaluation seeds "
+                        "(base seed 1,000,000 + SEED; only for the final evaluation of a change)")
     p.set_defaults(func=run)
     vehicle_sub = p.add_subparsers(dest="sim_command", metavar="vehicle")
     v = vehicle_sub.add_parser("vehicle", help="run the simulated PX4 alone for any MAVLink tool")
@@ -82,10 +90,14 @@ def run(args: argparse.Namespace) -> int:
     if args.monte_carlo:
         from panodock.harness.sim.monte_carlo import run_monte_carlo
 
-        report = run_monte_carlo(args.monte_carlo, seed=args.seed, algorithm=args.algorithm,
-                                 workers=args.workers, progress=not args.json)
+        try:
+            report = run_monte_carlo(args.monte_carlo, seed=args.seed, algorithm=args.algorithm,
+                                     workers=args.workers, progress=not args.json, world=args.world,
+                                     seeds=args.seeds)
+        except ValueError as exc:
+            raise CliError(str(exc)) from None
         print(json.dumps(report, indent=2))
-        return 0 if not report.get("violations") else 1
+        return 0 if not report.get("safety_violations") else 1
     try:
         scenario = load_scenario(args.scenario)
     except ScenarioError as exc:

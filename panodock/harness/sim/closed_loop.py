@@ -37,6 +37,7 @@ from panodock.harness.sim.pad_sim import PadSimulator
 from panodock.harness.sim.pad_world import PadWorld
 from panodock.harness.sim.result import SimResult, Track
 from panodock.harness.sim.safety import SafetyMonitor, SafetyRules
+from panodock.px4 import MAIN_OFFBOARD
 from panodock.harness.sim.scenario import Scenario
 from panodock.signing import SigningConfig
 
@@ -159,8 +160,7 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions()) -> SimR
         rig.t0 = t0
         rig.deadline = t0 + scenario.duration_s
         rig.pad = PadSimulator(world, url=pad_url, key=key, clock=clock, t0=t0, perceive=perceive)
-        rules = SafetyRules(r_scan=values["PDA_R_SCAN"], r_danger=values["PDA_R_DANGER"],
-                            prelanding_alt=values["PDA_PRELAND_ALT"])
+        rules = SafetyRules.from_params(values)
         recorder = _Recorder(rig, vehicle_sim, rules, options.restarts, proxies.get("pad"))
         try:
             clock.register()  # simulated time waits until every unit has started
@@ -388,11 +388,11 @@ class _Recorder:
             model = sim.model
             pos = getattr(model, "true_position_ned", model.position_ned)
             vel = getattr(model, "true_velocity_ned", model.velocity_ned)
-            return tuple(pos), tuple(vel), model.landed_state == LANDED_STATE_ON_GROUND
+            return tuple(pos), tuple(vel), model.armed, model.main_mode == MAIN_OFFBOARD
         snap = self.rig.companion.vehicle.snapshot()
         if snap.position is None:
             return None
-        return snap.position, snap.velocity or (0.0, 0.0, 0.0), snap.landed_state == LANDED_STATE_ON_GROUND
+        return snap.position, snap.velocity or (0.0, 0.0, 0.0), snap.armed, snap.main_mode == MAIN_OFFBOARD
 
     def _run(self) -> None:
         clock = self.clock
@@ -457,12 +457,12 @@ class _Recorder:
             return
         if self.monitor is None:
             self.monitor = SafetyMonitor(self.rules, pad)
-        pos, vel, landed = truth
+        pos, vel, armed, offboard = truth
         people = [(pid, n + pad[0], e + pad[1]) for pid, n, e in self.world.truth(t)]
         unknown = not self.world.pad_sends(t) or not self.world.pad_healthy(t) or self._pad_down or (
             self.pad_proxy is not None and self.pad_proxy.silent_for(t + self.t0) > self.feed_timeout_s)
-        spot = mission.target_spot if mission is not None else None
-        self.monitor.sample(t, pos, vel[2], landed, [(n, e) for _, n, e in people], unknown, spot)
+        self.world.note_vehicle(t, (pos[0] - pad[0], pos[1] - pad[1], pos[2]), mission.target_spot if mission else None)
+        self.monitor.sample(t, pos, vel, armed, [(n, e) for _, n, e in people], unknown, offboard=offboard)
         self.track.t.append(t)
         self.track.vehicle.append(pos)
         self.track.people.append(people)

@@ -20,8 +20,9 @@ from typing import Any
 
 from panodock.harness.sim.closed_loop import Restart
 from panodock.harness.sim.fault_proxy import FaultPlan, LinkFaults
+from panodock.harness.sim.safety import SAFETY_RULES
 
-UNSAFE_KEYS = ("touchdown", "inside r_s", "unknown feed", "crash")
+UNSAFE_KEYS = (*SAFETY_RULES, "crash")
 GROUND_ABORTS = ("offboard_refused", "arm_refused", "offboard_lost_before_arming")
 TERMINAL = ("LANDED", "PILOT", "ABORTED")
 

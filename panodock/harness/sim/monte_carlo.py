@@ -1,13 +1,22 @@
-"""``panodock sim --monte-carlo N``: N randomized runs on simulated time, judged by the safety rules.
+"""``panodock sim --monte-carlo N``: N randomized runs on simulated time, judged by the independent
+safety judge (:mod:`panodock.harness.sim.judge`).
 
-Each run draws a scenario (people, paths, timing, battery, perception errors, pad faults, pilots)
-from its own seed and flies it with the lockstep loop; runs are spread over processes. The paper's
-algorithm as written (message-count timeout, no watching after the spot is chosen, no stale-feed
-rule) goes through the same harness with the same scenarios, for comparison.
+Each run draws a scenario from its own seed (``--world easy``: the original distribution, the same
+scenarios for the same seeds as always; ``--world realistic``: estimate drift, wind, occlusion,
+per-person bias, id churn, persistent phantoms, runners, people at the spot, crowds) and flies it
+with the lockstep loop; runs are spread over processes. The paper's algorithm as written
+(message-count timeout, no watching after the spot is chosen, no stale-feed rule) goes through the
+same harness with the same scenarios, for comparison.
+
+Held-out seeds: ``--seeds dev`` (the default) uses base seeds ``0 <= S < EVAL_BASE``, for
+development and fixing; ``--seeds eval`` uses base seed ``EVAL_BASE + S``, a range that is only
+for the final evaluation of a change and never used while fixing (report both, fix on dev only).
+The run seed of run ``i`` is ``(base * 1_000_003 + i) & 0x7FFFFFFF``.
 """
 
 from __future__ import annotations
 
+import math
 import multiprocessing
 import os
 import random
@@ -15,7 +24,11 @@ import time
 from collections import Counter
 from typing import Any
 
+from panodock.harness.sim.judge import LIVENESS_RULES, is_safety, rule_of
+
 ALGORITHMS = ("ours", "paper")
+SEED_SETS = ("dev", "eval")
+EVAL_BASE = 1_000_000
 
 
 def _factory(algorithm: str):
@@ -28,13 +41,44 @@ def _factory(algorithm: str):
     return PaperMission
 
 
-def _run_one(job: tuple[int, int, str]) -> dict[str, Any]:
-    from panodock.harness.sim.lockstep_loop import run_lockstep
-    from panodock.harness.sim.random_scenarios import random_scenario
+def base_seed(seed: int, seeds: str = "dev") -> int:
+    """The base seed of a development or evaluation seed number."""
+    if seeds not in SEED_SETS:
+        raise ValueError(f"--seeds must be one of {', '.join(SEED_SETS)}")
+    if not 0 <= seed < EVAL_BASE:
+        raise ValueError(f"--seed must be in 0..{EVAL_BASE - 1} (eval seeds are chosen with --seeds eval)")
+    return seed if seeds == "dev" else EVAL_BASE + seed
 
-    seed, index, algorithm = job
+
+def upper95(failures: int, runs: int) -> float:
+    """One-sided exact (Clopper-Pearson) 95 % upper bound on a failure rate; 1 - 0.05^(1/n) (about
+    3/n, the rule of three) with no failure."""
+    if runs <= 0:
+        return 1.0
+    if failures >= runs:
+        return 1.0
+    if failures == 0:
+        return 1.0 - 0.05 ** (1.0 / runs)
+
+    def cdf(p: float) -> float:
+        lp, lq = math.log(p), math.log1p(-p)
+        return sum(math.exp(math.lgamma(runs + 1) - math.lgamma(k + 1) - math.lgamma(runs - k + 1) + k * lp
+                            + (runs - k) * lq) for k in range(failures + 1))
+
+    lo, hi = failures / runs, 1.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if cdf(mid) > 0.05 else (lo, mid)
+    return hi
+
+
+def _run_one(job: tuple[int, int, str, str]) -> dict[str, Any]:
+    from panodock.harness.sim.lockstep_loop import run_lockstep
+    from panodock.harness.sim.random_scenarios import WORLDS
+
+    seed, index, algorithm, world = job
     run_seed = (seed * 1_000_003 + index) & 0x7FFFFFFF
-    scenario = random_scenario(random.Random(run_seed), index)
+    scenario = WORLDS[world](random.Random(run_seed), index)
     started = time.perf_counter()
     try:
         result = run_lockstep(scenario, seed=run_seed, mission_factory=_factory(algorithm))
@@ -45,59 +89,69 @@ def _run_one(job: tuple[int, int, str]) -> dict[str, Any]:
             "wall_s": time.perf_counter() - started, "states": result.states}
 
 
-VIOLATION_KINDS = (("crash", "crash"), ("touchdown", "touchdown_near_person"),
-                   ("inside r_s", "descent_in_scan_zone"), ("unknown feed", "descent_on_unknown_feed"),
-                   ("without a decision", "no_decision"), ("aborted", "aborted"))
-
-
 def violation_kind(text: str) -> str:
-    return next((kind for key, kind in VIOLATION_KINDS if key in text), "other")
+    return rule_of(text)
 
 
 def _summary(rows: list[dict[str, Any]], wall_s: float) -> dict[str, Any]:
     outcomes = Counter(r["outcome"] for r in rows)
-    bad = [r for r in rows if r["violations"]]
-    kinds = Counter(violation_kind(v) for r in bad for v in r["violations"])
+    rules = [{rule_of(v) for v in r["violations"]} for r in rows]
+    unsafe = [r for r, keys in zip(rows, rules) if any(is_safety(k) for k in keys)]
+    slow = [r for r, keys in zip(rows, rules) if any(k in LIVENESS_RULES for k in keys)]
+    by_rule = Counter(k for keys in rules for k in keys)
     sim_s = sum(r["sim_s"] for r in rows)
     return {
         "runs": len(rows),
-        "violations": len(bad),
+        "safety_violations": len(unsafe),
+        "safety_rate_upper95": round(upper95(len(unsafe), len(rows)), 5),
+        "liveness_failures": len(slow),
         "landed": outcomes.get("landed", 0),
         "holding": outcomes.get("holding", 0),
         "pilot": outcomes.get("pilot", 0),
+        "by_rule": dict(sorted(by_rule.items())),
+        "wall_s": round(wall_s, 2),
+        "violations": sum(bool(r["violations"]) for r in rows),
         "aborted": outcomes.get("aborted", 0),
         "crashed": outcomes.get("crashed", 0),
-        "wall_s": round(wall_s, 2),
         "sim_s": round(sim_s, 1),
         "realtime_factor": round(sim_s / wall_s, 1) if wall_s > 0 else None,
-        "violation_kinds": dict(kinds),
-        "violation_examples": [{"run": r["index"], "violations": r["violations"][:2], "states": r["states"]}
-                               for r in bad[:5]],
+        "violation_kinds": dict(sorted(by_rule.items())),
+        "violation_examples": [{"run": r["index"], "violations": r["violations"][:3], "states": r["states"]}
+                               for r in unsafe[:5]],
     }
 
 
+def _rows(jobs: list[tuple[int, int, str, str]], workers: int, progress: bool, label: str) -> list[dict[str, Any]]:
+    if workers == 1:
+        return [_run_one(j) for j in jobs]
+    rows = []
+    with multiprocessing.get_context("fork").Pool(workers) as pool:
+        for k, row in enumerate(pool.imap_unordered(_run_one, jobs, chunksize=16), 1):
+            rows.append(row)
+            if progress and k % max(1, len(jobs) // 20) == 0:
+                print(f"  {label}: {k}/{len(jobs)} runs", flush=True)
+    return rows
+
+
 def run_monte_carlo(n: int, *, seed: int = 0, algorithm: str = "both", workers: int = 0,
-                    progress: bool = False) -> dict[str, Any]:
+                    progress: bool = False, world: str = "easy", seeds: str = "dev") -> dict[str, Any]:
+    from panodock.harness.sim.random_scenarios import WORLDS
+
     if n < 1:
         raise ValueError("--monte-carlo needs N >= 1")
+    if world not in WORLDS:
+        raise ValueError(f"--world must be one of {', '.join(WORLDS)}")
+    base = base_seed(seed, seeds)
     algorithms = ALGORITHMS if algorithm == "both" else (algorithm,)
     workers = workers or os.cpu_count() or 1
-    report: dict[str, Any] = {"seed": seed, "workers": workers}
+    report: dict[str, Any] = {"seed": seed, "seeds": seeds, "base_seed": base, "world": world, "workers": workers}
     for algo in algorithms:
-        jobs = [(seed, i, algo) for i in range(n)]
         started = time.perf_counter()
-        if workers == 1:
-            rows = [_run_one(j) for j in jobs]
-        else:
-            with multiprocessing.get_context("fork").Pool(workers) as pool:
-                rows = []
-                for k, row in enumerate(pool.imap_unordered(_run_one, jobs, chunksize=16), 1):
-                    rows.append(row)
-                    if progress and k % max(1, n // 20) == 0:
-                        print(f"  {algo}: {k}/{n} runs", flush=True)
+        rows = _rows([(base, i, algo, world) for i in range(n)], workers, progress, algo)
         summary = _summary(sorted(rows, key=lambda r: r["index"]), time.perf_counter() - started)
         if algo == "ours":
             report.update(summary)
         else:
-            report["paper_algorithm"] = summary
+            report["paper"] = summary
+            report["paper_algorithm"] = summary  # the old key
     return report

@@ -1,12 +1,14 @@
 """Randomized scenarios for the Monte Carlo harness (seeded): people, paths, timing, battery,
-perception errors, pad faults and pilots, drawn from ranges that cover what a pad will meet."""
+perception errors, pad faults and pilots. Two worlds: ``easy`` (the original distribution, kept
+exactly: the same scenarios for the same seeds) and ``realistic`` (estimate drift, wind, occlusion,
+per-person bias, id churn, persistent phantoms, runners, people at the spot, crowds up to 20)."""
 
 from __future__ import annotations
 
 import math
 import random
 
-from panodock.harness.sim.scenario import PerceptionConfig, PersonPath, Scenario, ScenarioEvent
+from panodock.harness.sim.scenario import PerceptionConfig, PersonPath, Scenario, ScenarioEvent, VehicleWorld
 
 TRIGGERS = ("start", "PRELANDING", "RETREAT", "HOVER", "LANDING", "EMERGENCY_LANDING")
 
@@ -70,3 +72,58 @@ def random_scenario(rng: random.Random, index: int) -> Scenario:
     params = {"PDA_ALPHA": rng.choice((0.0, 1.0, 1.5, 2.0)), "PDA_HOVER_TMO": round(rng.uniform(5.0, 20.0), 1)}
     return Scenario(name=f"random-{index}", duration_s=150.0, params=params, people=people,
                     events=tuple(events), perception=perception)
+
+
+# ------------------------------------------------------------------ the realistic world
+# Drawn around the REALISTIC_* magnitudes of scenario.py; today's easy world above is unchanged.
+CROWD_SIZES = (0, 1, 2, 3, 5, 8, 12, 20)
+CROWD_WEIGHTS = (2, 4, 3, 3, 2, 1, 1, 1)
+SEEK_TRIGGERS = ("PRELANDING", "RETREAT", "HOVER", "LANDING", "EMERGENCY_LANDING")
+
+
+def _realistic_person(rng: random.Random, pid: int) -> PersonPath:
+    kind = rng.choices(("easy", "runs", "seeks_spot", "seeks_vehicle"), (10, 2, 2, 1))[0]
+    if kind == "easy":
+        return _person(rng, pid)
+    if kind == "runs":  # a runner (3 m/s) crossing the pad area, or arriving at it
+        speed = rng.uniform(2.5, 3.5)
+        a = _point(rng, 4.5, 7.0)
+        b = (-a[0] + rng.uniform(-1.5, 1.5), -a[1] + rng.uniform(-1.5, 1.5)) if rng.random() < 0.7 \
+            else _point(rng, 0.0, 2.0)
+        t0 = round(rng.uniform(0.0, 8.0), 2)
+        d = math.hypot(b[0] - a[0], b[1] - a[1])
+        return PersonPath(pid, ((t0, *a), (t0 + d / speed, *b)), rng.choice(TRIGGERS))
+    start = _point(rng, 2.0, 7.0)
+    return PersonPath(pid, ((0.0, *start),), rng.choice(SEEK_TRIGGERS), "spot" if kind == "seeks_spot" else "vehicle",
+                      round(rng.uniform(0.6, 1.6), 2), round(rng.uniform(0.0, 6.0), 2))
+
+
+def _realistic_perception(rng: random.Random) -> PerceptionConfig:
+    return PerceptionConfig(
+        miss_rate=round(rng.uniform(0.0, 0.15), 3), miss_rate_far=round(rng.uniform(0.1, 0.4), 3),
+        range_m=round(rng.uniform(6.0, 9.0), 2), distance_noise=round(rng.uniform(0.02, 0.08), 3),
+        bearing_noise_deg=round(rng.uniform(8.0, 18.0), 2), false_positive_rate=round(rng.uniform(0.0, 0.03), 3),
+        latency_s=round(rng.uniform(0.04, 0.15), 3), track_hold_s=round(rng.uniform(0.5, 1.5), 2),
+        occlusion_rate_hz=round(rng.uniform(0.0, 0.1), 3), occlusion_min_s=0.5, occlusion_max_s=3.0,
+        distance_bias_std=round(rng.uniform(0.1, 0.3), 3), bearing_bias_std_deg=round(rng.uniform(8.0, 20.0), 2),
+        id_churn_rate_hz=round(rng.uniform(0.0, 0.1), 3), phantom_rate_hz=round(rng.uniform(0.0, 0.05), 3))
+
+
+def _realistic_vehicle(rng: random.Random) -> VehicleWorld:
+    wind = round(rng.uniform(0.0, 8.0), 2)
+    return VehicleWorld(xy_bias_std=round(rng.uniform(0.3, 1.0), 3), xy_bias_tau_s=round(rng.uniform(30.0, 120.0), 1),
+                        z_bias_std=round(rng.uniform(0.2, 0.5), 3), z_bias_tau_s=round(rng.uniform(20.0, 60.0), 1),
+                        wind_speed=wind, wind_dir_deg=round(rng.uniform(0.0, 360.0), 1),
+                        gust_std=round(wind * rng.uniform(0.15, 0.3), 3), gust_tau_s=round(rng.uniform(1.0, 4.0), 2))
+
+
+def realistic_scenario(rng: random.Random, index: int) -> Scenario:
+    """A scenario of the realistic world: the easy world's events and parameters, crowds up to
+    20, runners, people who walk to the spot or under the vehicle, and the realism knobs on."""
+    base = random_scenario(rng, index)
+    people = tuple(_realistic_person(rng, k + 1) for k in range(rng.choices(CROWD_SIZES, CROWD_WEIGHTS)[0]))
+    return Scenario(name=f"realistic-{index}", duration_s=base.duration_s, params=base.params, people=people,
+                    events=base.events, perception=_realistic_perception(rng), vehicle=_realistic_vehicle(rng))
+
+
+WORLDS = {"easy": random_scenario, "realistic": realistic_scenario}
