@@ -50,7 +50,7 @@ def test_descent_past_a_person_off_the_believed_position():
     person = [(2.36, 0.0)]
     mon = fly(airborne_at() + descent(6.0, (2.2, -0.975, 1.0), (2.2, 0.525, 0.0), 0.5, person))
     assert set(mon.by_rule) == {"prop_exposure", "descent_in_zone"}
-    assert mon.violations[0].startswith("prop_exposure: t=6.7s: armed at 0.65 m, 0.48 m horizontally")
+    assert mon.violations[0].startswith("prop_exposure: t=6.7s: [flight] armed at 0.65 m, 0.48 m horizontally")
     assert mon.by_rule["descent_in_zone"] == pytest.approx(7.0)  # below 0.85 m from t=6.4 s, +0.5 s
     assert mon.min_person_distance_at_touchdown == pytest.approx(0.549, abs=1e-3)
 
@@ -63,7 +63,8 @@ def test_takeoff_beside_a_person():
     mon = fly(samples)
     assert set(mon.by_rule) == {"takeoff_near_person", "prop_exposure"}
     assert mon.by_rule["takeoff_near_person"] == pytest.approx(0.1)  # at arming, before lift-off
-    assert "0.30 m away (r_s 3.0 m)" in mon.violations[0]
+    assert "[take-off]" in mon.violations[0] and "0.30 m away (r_s 3.0 m)" in mon.violations[0]
+    assert mon.in_flight == {}
 
 
 def test_slow_descent_toward_a_spot_someone_walked_into():

@@ -12,13 +12,7 @@ from panodock.harness.sim.monte_carlo import run_monte_carlo
 from panodock.harness.sim.result import expectation_problems
 from panodock.harness.sim.safety import rule_of
 from panodock.harness.sim.scenario import builtin_names, load_scenario
-
-# True findings of the judge, kept here so that any other breach fails: in these scenarios a
-# person stands within r_s of the pad from the start and the air unit arms and takes off anyway
-# (it has no pre-arm people check). When the air unit refuses that, these entries must go (and the
-# scenarios either expect the refusal or let the people arrive after take-off).
-KNOWN_AIR_UNIT_FINDINGS = {name: {"takeoff_near_person"} for name in (
-    "low_battery", "person_leaves", "person_stays", "pilot_takeover", "spoofed_clear", "two_people_alpha")}
+from tests.known_findings import KNOWN_AIR_UNIT_FINDINGS
 
 
 @pytest.mark.parametrize("name", builtin_names())

@@ -41,7 +41,9 @@ Liveness (judged apart; not judged after a hand-over, when the pilot or PX4 owns
 (``no_decision``, a run that ends without an outcome, is the runner's to report.)
 
 A hand-over (PX4 leaves OFFBOARD while armed: a pilot or a PX4 failsafe) is recorded in
-``handover`` and judging of safety goes on: the truth still counts.
+``handover`` and judging of safety goes on: the truth still counts. Each rule is reported once per
+phase: ``[take-off]`` (from arming until first above ``prop_height``) and ``[flight]`` (the rest);
+``in_flight`` holds the safety breaches of the flight phase.
 """
 
 from __future__ import annotations
@@ -96,6 +98,7 @@ class SafetyMonitor:
     pad: tuple[float, float, float]
     violations: list[str] = field(default_factory=list)
     by_rule: dict[str, float] = field(default_factory=dict)  # rule key -> time of the first breach
+    in_flight: dict[str, float] = field(default_factory=dict)  # the same for safety breaches after take-off
     touchdown: tuple[float, float] | None = None
     min_person_distance_at_touchdown: float | None = None
     touchdowns: list[tuple[float, float, float, float | None]] = field(default_factory=list)  # t, n, e, nearest
@@ -112,6 +115,7 @@ class SafetyMonitor:
     _since: dict[str, float] = field(default_factory=dict)
     _end_asked_at: float | None = None
     _armed: bool = False
+    _reported: set[tuple[str, str]] = field(default_factory=set)
 
     @property
     def airborne(self) -> bool:
@@ -119,11 +123,15 @@ class SafetyMonitor:
         return self._airborne
 
     def _violate(self, key: str, t: float, text: str) -> None:
-        if key in self.by_rule:  # one entry per rule
+        phase = "take-off" if self._takeoff_phase else "flight"
+        if (key, phase) in self._reported:  # one entry per rule and phase (take-off, the rest)
             return
-        self.by_rule[key] = t
+        self._reported.add((key, phase))
+        self.by_rule.setdefault(key, t)
+        if phase == "flight" and key in SAFETY_RULES:
+            self.in_flight.setdefault(key, t)
         after = f" (after the hand-over at t={self.handover[0]:.1f}s)" if self.handover and key in SAFETY_RULES else ""
-        self.violations.append(f"{key}: t={t:.1f}s: {text}{after}")
+        self.violations.append(f"{key}: t={t:.1f}s: [{phase}] {text}{after}")
 
     def _held(self, key: str, active: bool, t: float) -> float:
         """Seconds ``key``'s condition has held without a break (0 when it does not hold now)."""
@@ -143,8 +151,8 @@ class SafetyMonitor:
         here = (position[0], position[1])
         nearest = _nearest(here, people)
         self._note_handover(t, armed, height, offboard)
-        self._contact(t, height, here, nearest)
         self._takeoff(t, armed, height, nearest)
+        self._contact(t, height, here, nearest)
         r = self.rules
         if armed and height < r.prop_height and nearest is not None and nearest < r.r_danger:
             self._violate("prop_exposure", t, f"armed at {height:.2f} m, {nearest:.2f} m horizontally from a "
@@ -204,7 +212,8 @@ class SafetyMonitor:
         in_zone = any(math.hypot(n - self.pad[0], e - self.pad[1]) < r.r_scan for n, e in people)
         near = None
         if descending and in_zone:
-            near = min(d for p in self._landing_points(position, velocity, height) if (d := _nearest(p, people)) is not None)
+            points = self._landing_points(position, velocity, height)
+            near = min(d for p in points if (d := _nearest(p, people)) is not None)
         zone = self._held("zone", near is not None and near < r.r_danger + r.zone_margin, t)
         if zone > r.reaction_s:
             self._violate("descent_in_zone", t, f"descending at {height:.2f} m ({velocity[2]:.2f} m/s) with a person "

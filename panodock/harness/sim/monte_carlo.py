@@ -99,6 +99,7 @@ def _summary(rows: list[dict[str, Any]], wall_s: float) -> dict[str, Any]:
     unsafe = [r for r, keys in zip(rows, rules) if any(is_safety(k) for k in keys)]
     slow = [r for r, keys in zip(rows, rules) if any(k in LIVENESS_RULES for k in keys)]
     by_rule = Counter(k for keys in rules for k in keys)
+    flight = [{rule_of(v) for v in r["violations"] if "[take-off]" not in v and is_safety(rule_of(v))} for r in rows]
     sim_s = sum(r["sim_s"] for r in rows)
     return {
         "runs": len(rows),
@@ -109,6 +110,9 @@ def _summary(rows: list[dict[str, Any]], wall_s: float) -> dict[str, Any]:
         "holding": outcomes.get("holding", 0),
         "pilot": outcomes.get("pilot", 0),
         "by_rule": dict(sorted(by_rule.items())),
+        "safety_violations_after_takeoff": sum(bool(keys) for keys in flight),
+        "by_rule_after_takeoff": dict(sorted(Counter(k for keys in flight for k in keys).items())),
+        "runs_by_rule": {k: [r["index"] for r, keys in zip(rows, rules) if k in keys][:10] for k in sorted(by_rule)},
         "wall_s": round(wall_s, 2),
         "violations": sum(bool(r["violations"]) for r in rows),
         "aborted": outcomes.get("aborted", 0),

@@ -277,7 +277,8 @@ def scenario_from_dict(body: Any, *, source: str = "<memory>") -> Scenario:
     return Scenario(name=body["name"], description=str(body.get("description", "")),
                     duration_s=_number(body.get("duration_s", 120.0), f"{source}: duration_s", minimum=1),
                     params={str(k): v for k, v in params.items()}, people=tuple(people), events=tuple(events),
-                    perception=perception_cfg, vehicle=vehicle_cfg, battery=_number(body.get("battery", 1.0), f"{source}: battery", minimum=0),
+                    perception=perception_cfg, vehicle=vehicle_cfg,
+                    battery=_number(body.get("battery", 1.0), f"{source}: battery", minimum=0),
                     waypoints=tuple(waypoints), expect=dict(expect), source=source)
 
 
