@@ -155,7 +155,8 @@ def test_the_cli_runs_with_faults_and_refuses_a_bad_spec(capsys, tmp_path):
     code = cli_main(["sim", "--scenario", "pilot_takeover", "--lockstep", "--json", "--log", str(log),
                      "--faults", "pad:loss=0.2;fcu:loss=0.1"])
     body = json.loads(capsys.readouterr().out)
-    assert code == 0 and body["outcome"] == "pilot"
+    assert body["outcome"] == "pilot" and beyond_known("pilot_takeover", body["violations"]) == []
+    assert code == (1 if body["violations"] else 0)  # the judge's known take-off finding makes it 1
     assert set(body["link"]["faults"]) == {"pad", "fcu"} and body["link"]["faults"]["pad"]["faults"] == "loss=0.2"
     records, problems = read_json_lines(log)
     summary = summarize(records, problems)
@@ -173,10 +174,12 @@ def test_a_small_fault_matrix_reports_every_run_and_writes_its_table():
              FaultCase("pad outage 1 s", "pad outage", FaultPlan(pad=LinkFaults(outage_s=1.0, outage_every_s=8.0,
                                                                                outage_at_s=4.0))))
     report = run_fault_matrix(scenarios=["pilot_takeover"], cases=cases, workers=1)
-    assert report["summary"]["runs"] == 2 and report["summary"]["unsafe"] == 0
+    # both runs are unsafe for the judge's known finding only: take-off with a person within r_s
+    assert report["summary"]["runs"] == 2 and report["summary"]["unsafe"] == 2
+    assert all(beyond_known("pilot_takeover", r["unsafe"]) == [] for r in report["rows"])
     assert [r["case"] for r in report["rows"]] == ["no faults", "pad outage 1 s"]
     text = matrix_markdown(report)
-    assert "| pad outage 1 s | 1 | 0 |" in text and "**2 runs: 0 unsafe" in text
+    assert "| pad outage 1 s | 1 | 1 |" in text and "**2 runs: 2 unsafe" in text
 
 
 def test_runs_are_judged_unsafe_only_for_safety_rules_crashes_and_aborts_in_flight():

@@ -20,6 +20,7 @@ from panodock.eventlog import read_json_lines
 from panodock.params import ParamStore
 from panodock.harness.sim.closed_loop import Restart, RunOptions, run_scenario
 from panodock.harness.sim.scenario import load_scenario
+from panodock.harness.sim.safety import is_safety, rule_of
 from tests.known_findings import beyond_known
 
 FEED_TIMEOUT_S = 0.5
@@ -87,7 +88,8 @@ def test_air_unit_restarted_while_px4_still_flies_offboard_holds_and_never_takes
     result = run_scenario(scenario, RunOptions(seed=1, event_log=log, px4_params=(("COM_OF_LOSS_T", 5.0),),
                                                restarts=(Restart("air", "PRELANDING", 0.5, 1.0),)))
     killed, started = _restart_times(result, "air")
-    assert beyond_known("person_stays", result.violations) == [] and result.touchdown is None
+    # holding for good (the operator decides) is a liveness failure by the judge's bound, not a breach
+    assert [v for v in result.violations if is_safety(rule_of(v))] == [] and result.touchdown is None
     after = _transitions(result, started)
     assert [(e["from"], e["to"], e["cause"]) for e in after] == [("INIT", "HOLD", "airborne_start_offboard")]
     hold_height = -after[0]["data"]["position"][2]
