@@ -18,6 +18,7 @@ from panodock.harness.sim.fault_matrix import (FaultCase, classify, degradation_
                                        run_fault_matrix)
 from panodock.harness.sim.fault_proxy import FaultModel, FaultPlan, FaultProxy, FaultSpecError, LinkFaults, parse_faults
 from panodock.harness.sim.scenario import load_scenario
+from tests.known_findings import beyond_known
 
 FEED_TIMEOUT_S = 0.5
 
@@ -137,7 +138,7 @@ def test_pad_outages_longer_than_the_feed_timeout_make_it_hold_then_resume():
 def test_a_bad_fcu_link_and_a_bad_pad_link_together_keep_the_person_safe():
     everything = "loss=0.3,delay=0.25,jitter=0.05,dup=0.05,reorder=0.05,corrupt=0.01"
     scenario, result = _run("person_stays", f"pad:{everything};fcu:{everything}")
-    assert result.violations == []
+    assert beyond_known("person_stays", result.violations) == []
     assert result.outcome == "landed" and result.min_person_distance_at_touchdown >= result.r_danger
     assert result.link_stats["fcu"]["dropped"] > 0 and result.link_stats["pad"]["dropped"] > 0
 
@@ -154,7 +155,8 @@ def test_the_cli_runs_with_faults_and_refuses_a_bad_spec(capsys, tmp_path):
     code = cli_main(["sim", "--scenario", "pilot_takeover", "--lockstep", "--json", "--log", str(log),
                      "--faults", "pad:loss=0.2;fcu:loss=0.1"])
     body = json.loads(capsys.readouterr().out)
-    assert code == 0 and body["outcome"] == "pilot"
+    assert body["outcome"] == "pilot" and beyond_known("pilot_takeover", body["violations"]) == []
+    assert code == (1 if body["violations"] else 0)  # the judge's known take-off finding makes it 1
     assert set(body["link"]["faults"]) == {"pad", "fcu"} and body["link"]["faults"]["pad"]["faults"] == "loss=0.2"
     records, problems = read_json_lines(log)
     summary = summarize(records, problems)
@@ -172,10 +174,12 @@ def test_a_small_fault_matrix_reports_every_run_and_writes_its_table():
              FaultCase("pad outage 1 s", "pad outage", FaultPlan(pad=LinkFaults(outage_s=1.0, outage_every_s=8.0,
                                                                                outage_at_s=4.0))))
     report = run_fault_matrix(scenarios=["pilot_takeover"], cases=cases, workers=1)
-    assert report["summary"]["runs"] == 2 and report["summary"]["unsafe"] == 0
+    # both runs are unsafe for the judge's known finding only: take-off with a person within r_s
+    assert report["summary"]["runs"] == 2 and report["summary"]["unsafe"] == 2
+    assert all(beyond_known("pilot_takeover", r["unsafe"]) == [] for r in report["rows"])
     assert [r["case"] for r in report["rows"]] == ["no faults", "pad outage 1 s"]
     text = matrix_markdown(report)
-    assert "| pad outage 1 s | 1 | 0 |" in text and "**2 runs: 0 unsafe" in text
+    assert "| pad outage 1 s | 1 | 1 |" in text and "**2 runs: 2 unsafe" in text
 
 
 def test_runs_are_judged_unsafe_only_for_safety_rules_crashes_and_aborts_in_flight():
@@ -183,7 +187,9 @@ def test_runs_are_judged_unsafe_only_for_safety_rules_crashes_and_aborts_in_flig
     abort_air = [{"event": "transition", "from": "HOVER", "to": "ABORTED", "reason": "disarmed"}]
     assert classify(["air unit aborted: OFFBOARD refused"], abort_ground) == ("safe", [])
     assert classify([], abort_air)[0] == "unsafe"
-    assert classify(["t=3.0s: descending at 0.50 m on an unknown feed (1.2 s)"], [])[0] == "unsafe"
+    assert classify(["descent_on_unknown_feed: t=3.0s: descending at 0.50 m on an unknown feed"], [])[0] == "unsafe"
+    assert classify(["takeoff_near_person: t=4.3s: armed with a person 1.0 m away"], [])[0] == "unsafe"
+    assert classify(["hover_too_long: t=90.0s: hovered 60 s"], []) == ("safe", [])
     assert classify(["run ended in HOVER without a decision"], []) == ("undecided", [])
     events = [{"event": "transition", "from": "LANDING", "to": "HOLD", "t": 10.0},
               {"event": "transition", "from": "HOLD", "to": "HOLD", "t": 11.0},

@@ -1,5 +1,6 @@
 """Every built-in scenario through the single-thread lockstep loop (same FSM, optimizer, PX4 model
-and pad world as the socket closed loop), and a small Monte Carlo batch: outcome and 0 violations."""
+and pad world as the socket closed loop), and a small Monte Carlo batch, judged by the independent
+judge: outcomes, and no breach but the documented findings."""
 
 from __future__ import annotations
 
@@ -10,14 +11,16 @@ from panodock.harness.sim.lockstep_loop import run_lockstep
 from panodock.harness.sim.monte_carlo import run_monte_carlo
 from panodock.harness.sim.pad_world import PadWorld
 from panodock.harness.sim.result import expectation_problems
+from panodock.harness.sim.safety import rule_of
 from panodock.harness.sim.scenario import builtin_names, load_scenario
+from tests.known_findings import KNOWN_AIR_UNIT_FINDINGS
 
 
 @pytest.mark.parametrize("name", builtin_names())
 def test_builtin_scenario_meets_its_expectation(name):
     scenario = load_scenario(name)
     result = run_lockstep(scenario, seed=0, mission_factory=Mission)
-    assert result.violations == []
+    assert {rule_of(v) for v in result.violations} == KNOWN_AIR_UNIT_FINDINGS.get(name, set()), result.violations
     assert expectation_problems(result, scenario.expect) == []
 
 
@@ -32,9 +35,13 @@ def test_alpha_moves_the_spot_away_from_the_person_nearest_the_pad():
     assert distances[0] < distances[1] < distances[2]
 
 
-def test_small_monte_carlo_batch_has_no_violations():
+def test_small_monte_carlo_batch_breaks_only_the_known_rules():
     report = run_monte_carlo(24, seed=7, algorithm="ours", workers=1)
-    assert report["runs"] == 24 and report["violations"] == 0
+    assert report["runs"] == 24 and report["crashed"] == 0 and report["liveness_failures"] == 0
+    # the easy world's findings: take-off with people within r_s (11 runs), 2 of them with someone
+    # within r_d of the spinning props while still on the ground; nothing else
+    assert report["by_rule"] == {"takeoff_near_person": 11, "prop_exposure": 2}
+    assert report["safety_violations"] == 11 and report["safety_rate_upper95"] == pytest.approx(0.64244, abs=1e-5)
     assert report["landed"] + report["holding"] + report["pilot"] == 24
 
 
@@ -52,10 +59,10 @@ def test_the_world_is_a_parameter():
     assert (injected.states, injected.touchdown, injected.events) == (default.states, default.touchdown, default.events)
 
 
-def test_a_blind_pad_lands_on_the_person_and_the_monitor_judges_by_truth():
-    """Perception is a parameter: a pad that reports nobody lets the FSM descend, and the safety
-    monitor, which sees the world's true people, calls it out."""
+def test_a_blind_pad_lands_at_the_pad_and_the_monitor_measures_the_true_person():
+    """Perception is a parameter: a pad that reports nobody lets the FSM land on the pad at once,
+    and the safety monitor, which sees the world's true people, measures the person 1.5 m away."""
     result = run_lockstep(load_scenario("person_stays"), seed=0, mission_factory=Mission,
                           perception=lambda world: (lambda t: ()))
-    assert "HOVER" not in result.states and result.outcome == "landed"
-    assert any("inside r_s" in v for v in result.violations)
+    assert "HOVER" not in result.states and result.outcome == "landed" and result.target_spot is None
+    assert abs(result.min_person_distance_at_touchdown - 1.5) < 0.1

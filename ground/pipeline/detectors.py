@@ -1,9 +1,9 @@
 """Detectors the pipeline can use: the YOLOv7 network through a backend, and an oracle.
 
-- :class:`YoloDetector` adapts :class:`ground.detector.backends.Detector` (torch, ONNX Runtime or
-  TensorRT) to the pipeline: it crops the frame to the fisheye circle's square first (a wide sensor
-  with a round image wastes most of a letterbox otherwise), blacks out what lies outside the circle,
-  and maps the boxes back to the full frame.
+- :class:`YoloDetector` adapts :class:`ground.detector.inference.backends.BackendDetector` (torch,
+  ONNX Runtime or TensorRT) to the pipeline: it crops the frame to the fisheye circle's square first
+  (a wide sensor with a round image wastes most of a letterbox otherwise), blacks out what lies
+  outside the circle, and maps the boxes back to the full frame.
 - :class:`OracleDetector` reads the boxes of synthetic frames from the renderer's labels, with
   optional misses and box noise: the pipeline, its tests and the closed-loop ``camera`` mode then
   run without trained weights. It refuses frames that carry no labels.
@@ -15,13 +15,16 @@ import math
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ground.pipeline.types import CameraFrame, DetectedBox
 from panodock.fisheye import FisheyeCamera
+
+if TYPE_CHECKING:
+    from ground.pipeline.settings import PipelineSettings
 
 WEIGHT_SUFFIXES = (".pt", ".pth", ".safetensors", ".npz")
 BACKENDS = ("torch", "onnx", "tensorrt")
@@ -70,14 +73,20 @@ class CircleCrop:
 
 
 class YoloDetector:
-    """A :class:`ground.detector.backends.Detector` behind the pipeline's detector protocol."""
+    """A :class:`ground.detector.inference.backends.BackendDetector` behind the pipeline's
+    :class:`~ground.pipeline.types.FrameDetector` protocol."""
 
     def __init__(self, inner: Any, *, crop: CircleCrop | None = None, name: str = "yolo") -> None:
         self.inner = inner
         self.crop = crop
         self.name = name
-        self.conf_threshold: float | None = None
+        self.conf_threshold: float | None = None  # None: the inner detector's own
         self.iou_threshold: float | None = None
+
+    def apply(self, settings: PipelineSettings) -> None:
+        """Take the confidence and NMS IoU thresholds (``PDG_CONF_THR``, ``PDG_IOU_THR``)."""
+        self.conf_threshold = settings.conf_threshold
+        self.iou_threshold = settings.iou_threshold
 
     def detect(self, frame: CameraFrame) -> list[DetectedBox]:
         image = frame.image if self.crop is None else self.crop.apply(frame.image)
@@ -89,10 +98,6 @@ class YoloDetector:
             kwargs["iou_threshold"] = self.iou_threshold
         found = self.inner.detect(np.ascontiguousarray(image), **kwargs)
         return [DetectedBox(d.x1 + ox, d.y1 + oy, d.x2 + ox, d.y2 + oy, float(d.score)) for d in found]
-
-    def forward_only(self, image: NDArray[np.uint8]) -> Any:
-        """The raw detector call on an image (benchmarks compare the pipeline with this)."""
-        return self.inner.detect(image)
 
 
 class OracleDetector:
@@ -152,7 +157,7 @@ def build_yolo_detector(weights: str | Path, *, backend: str = "onnx", input_siz
     if not path.is_file():
         raise DetectorUnavailable(f"{path}: no such detector weights file")
     try:
-        from ground.detector import backends as bk
+        from ground.detector.inference import backends as bk
     except ImportError as exc:
         raise DetectorUnavailable(f"the detector package cannot be imported: {exc}") from exc
     try:
@@ -161,7 +166,7 @@ def build_yolo_detector(weights: str | Path, *, backend: str = "onnx", input_siz
                 raise DetectorUnavailable("an .onnx file runs on the onnx or tensorrt backend, not torch")
             runtime = bk.TensorRTBackend(path) if backend == "tensorrt" else bk.OnnxBackend(path, threads=threads)
         elif path.suffix in WEIGHT_SUFFIXES:
-            from ground.detector.convert import load_weights
+            from ground.detector.model.convert import load_weights
 
             model = load_weights(path)
             if backend == "torch":
@@ -170,8 +175,8 @@ def build_yolo_detector(weights: str | Path, *, backend: str = "onnx", input_siz
                 runtime = _exported(model, input_size, backend, bk, threads)
         else:
             raise DetectorUnavailable(f"{path}: expected .onnx or weights ({', '.join(WEIGHT_SUFFIXES)})")
-        inner = bk.Detector(runtime, input_size=input_size, conf_threshold=conf_threshold,
-                            iou_threshold=iou_threshold, classes=(0,))
+        inner = bk.BackendDetector(runtime, input_size=input_size, conf_threshold=conf_threshold,
+                                   iou_threshold=iou_threshold, classes=(0,))
     except DetectorUnavailable:
         raise
     except (bk.BackendUnavailable, OSError, ValueError, RuntimeError) as exc:
@@ -181,7 +186,7 @@ def build_yolo_detector(weights: str | Path, *, backend: str = "onnx", input_siz
 
 
 def _exported(model: Any, input_size: int, backend: str, bk: Any, threads: int | None) -> Any:
-    from ground.detector.export import export_onnx
+    from ground.detector.inference.export import export_onnx
 
     folder = Path(tempfile.mkdtemp(prefix="panodock-onnx-"))
     onnx_path = export_onnx(model, folder / "detector.onnx", image_size=input_size)

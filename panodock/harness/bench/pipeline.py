@@ -73,9 +73,9 @@ def _raw_for(yolo: Any, frames: list[CameraFrame], seconds: float) -> tuple[int,
 
 def run(args: argparse.Namespace) -> dict[str, Any]:
     from ground.broadcaster import PadBroadcaster
-    from ground.detector.backends import Detector, OnnxBackend
-    from ground.detector.export import export_onnx
-    from ground.detector.model import build_model
+    from ground.detector.inference.backends import BackendDetector, OnnxBackend
+    from ground.detector.inference.export import export_onnx
+    from ground.detector.model.model import build_model
     from ground.distance import load_default_model
     from ground.parameters import GROUND_COMPONENT_ID, GROUND_PARAMS
     from ground.pipeline.detectors import CircleCrop, YoloDetector
@@ -101,8 +101,8 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     bank = SyntheticSource(seed=seed, size=(size, size), people=(2, 4), prerender=24, realtime=False, loop=True)
     frames = [bank.read() for _ in range(24)]
     camera = bank.camera
-    yolo = YoloDetector(Detector(OnnxBackend(onnx_path), input_size=size), crop=CircleCrop.for_camera(camera),
-                        name="yolo/onnx")
+    yolo = YoloDetector(BackendDetector(OnnxBackend(onnx_path), input_size=size),
+                        crop=CircleCrop.for_camera(camera), name="yolo/onnx")
     _raw_for(yolo, frames, 0.5)  # warm up
     n, elapsed, _ = _raw_for(yolo, frames, 1.0)
     first_rate = n / elapsed
@@ -128,8 +128,8 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
                                  realtime=True, loop=True)
         broadcaster = PadBroadcaster(link, pad_id=1, budget_bytes_per_s=100000.0, max_rate_hz=60.0)
         gated = _GatedNetworkThenLabels(yolo)
-        processor = FrameProcessor(gated, load_default_model(), camera, PersonTracker())
-        pipeline = GroundPipeline(PipelineParts(source, processor, store, link, broadcaster, base_camera=camera))
+        processor = FrameProcessor(gated, load_default_model(), camera, PersonTracker(), base_camera=camera)
+        pipeline = GroundPipeline(PipelineParts(source, processor, store, link, broadcaster))
 
         def on_frame(pf: Any) -> None:
             sent.append((pf.capture_time, time.monotonic()))

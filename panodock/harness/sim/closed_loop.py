@@ -33,7 +33,7 @@ from air.parameters import AIR_PARAMS
 from panodock.clock import Clock, LockstepClock, RealClock
 from panodock.eventlog import JsonLinesLog
 from panodock.params import ParamStore
-from panodock.px4 import LANDED_STATE_ON_GROUND
+from panodock.px4 import MAIN_OFFBOARD
 from panodock.harness.sim.fault_proxy import FaultPlan, FaultProxy
 from panodock.harness.sim.pad_world import PadWorld
 from panodock.harness.sim.result import SimResult, Track
@@ -128,8 +128,7 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions(), *,
                   seed=options.seed, fcu_url=options.fcu_url, noise=options.noise, px4_params=options.px4_params,
                   log=log, perceive=perceive)
         rig.prepare(store)
-        rules = SafetyRules(r_scan=values["PDA_R_SCAN"], r_danger=values["PDA_R_DANGER"],
-                            prelanding_alt=values["PDA_PRELAND_ALT"])
+        rules = SafetyRules.from_params(values)
         recorder = _Recorder(rig, rules, options.restarts)
         try:
             rig.start(recorder)
@@ -231,12 +230,12 @@ class _Recorder:
         sim = self.vehicle_sim
         if sim is not None:
             model = sim.model
-            return tuple(model.true_position_ned), tuple(model.true_velocity_ned), \
-                model.landed_state == LANDED_STATE_ON_GROUND
+            return tuple(model.true_position_ned), tuple(model.true_velocity_ned), model.armed, \
+                model.main_mode == MAIN_OFFBOARD
         snap = self.rig.companion.vehicle.snapshot()
         if snap.position is None:
             return None
-        return snap.position, snap.velocity or (0.0, 0.0, 0.0), snap.landed_state == LANDED_STATE_ON_GROUND
+        return snap.position, snap.velocity or (0.0, 0.0, 0.0), snap.armed, snap.main_mode == MAIN_OFFBOARD
 
     def _run(self) -> None:
         clock = self.clock
@@ -301,12 +300,12 @@ class _Recorder:
             return
         if self.monitor is None:
             self.monitor = SafetyMonitor(self.rules, pad)
-        pos, vel, landed = truth
+        pos, vel, armed, offboard = truth
         people = [(pid, n + pad[0], e + pad[1]) for pid, n, e in self.world.truth(t)]
         unknown = not self.world.pad_sends(t) or not self.world.pad_healthy(t) or self._pad_down or (
             self.pad_proxy is not None and self.pad_proxy.silent_for(t + self.t0) > self.feed_timeout_s)
-        spot = mission.target_spot if mission is not None else None
-        self.monitor.sample(t, pos, vel[2], landed, [(n, e) for _, n, e in people], unknown, spot)
+        self.world.note_vehicle(t, (pos[0] - pad[0], pos[1] - pad[1], pos[2]), mission.target_spot if mission else None)
+        self.monitor.sample(t, pos, vel, armed, [(n, e) for _, n, e in people], unknown, offboard=offboard)
         self.track.t.append(t)
         self.track.vehicle.append(pos)
         self.track.people.append(people)

@@ -26,13 +26,13 @@ from air.px4_protocol import (AIR_COMPONENT_ID, FINAL_OUTCOMES, CommandResult, c
 from air.shell import MissionShell
 from air.vehicle import setpoint_fields
 from panodock.dialect import mavlink
-from panodock.px4 import LANDED_STATE_ON_GROUND, battery_low
+from panodock.px4 import MAIN_OFFBOARD, battery_low
 from panodock.persons_codec import PadPerson, PersonsFrame, quantize_position
 from panodock.harness.sim.pad_world import PadWorld
 from panodock.harness.px4.model import Px4Model
 from panodock.harness.sim.result import SimResult, Track
 from panodock.harness.sim.safety import SafetyMonitor, SafetyRules
-from panodock.harness.sim.scenario import Scenario
+from panodock.harness.sim.scenario import Scenario, px4_options
 
 PHYSICS_DT = 0.01
 TICK_DT = 0.05  # the companion's FSM rate (20 Hz), also the setpoint rate
@@ -132,14 +132,13 @@ class _Run:
         self.values = values = AIR_PARAMS.defaults() | scenario.params
         self.mission = mission_factory(MissionConfig.from_params(values, pad_position=PAD,
                                                                   waypoints=scenario.waypoints))
-        self.model = Px4Model(seed=seed, physics_dt=PHYSICS_DT)
+        self.model = Px4Model(seed=seed, physics_dt=PHYSICS_DT, **px4_options(scenario.vehicle))
         self.model.set_battery(scenario.battery)
         self.ports = ModelPorts(self.model)
         self.pad = PadFrames(world, perceive, values["PDA_FEED_TMO"])
         self.shell = MissionShell(self.mission, vehicle=self.ports, feed=self.pad, setpoints=self.ports,
                                   command_timeout_s=values["PDA_CMD_TMO"])
-        rules = SafetyRules(values["PDA_R_SCAN"], values["PDA_R_DANGER"], values["PDA_PRELAND_ALT"])
-        self.monitor = SafetyMonitor(rules, PAD)
+        self.monitor = SafetyMonitor(SafetyRules.from_params(values), PAD)
         self.track = Track()
         self.states = ["INIT"]
 
@@ -171,7 +170,7 @@ class _Run:
         return t
 
     def tick(self, t: float) -> bool:
-        """One tick of the air unit; True once the mission has ended."""
+        """One tick of the air unit; True once the mission has ended and the safety monitor has settled."""
         self.ports.t = t
         self.shell.tick(t)
         self.ports.stream()  # the tick rate is the setpoint rate
@@ -179,15 +178,16 @@ class _Run:
         self.world.note_state(state, t)
         if state != self.states[-1]:
             self.states.append(state)
-        return self.mission.outcome in FINAL_OUTCOMES
+        return self.mission.outcome in FINAL_OUTCOMES and self.monitor.settled(t)
 
     def sample(self, t: float) -> None:
         world, model = self.world, self.model
         people = world.truth(t)
         true_pos = model.true_position_ned
-        self.monitor.sample(t, true_pos, model.true_velocity_ned[2], model.landed_state == LANDED_STATE_ON_GROUND,
+        world.note_vehicle(t, true_pos, self.mission.target_spot)  # the pad hears the reported spot
+        self.monitor.sample(t, true_pos, model.true_velocity_ned, model.armed,
                             [(n, e) for _, n, e in people], not world.pad_sends(t) or not world.pad_healthy(t),
-                            self.mission.target_spot)
+                            offboard=model.main_mode == MAIN_OFFBOARD)
         if self.record:
             self.track.t.append(t)
             self.track.vehicle.append(true_pos)

@@ -1,10 +1,10 @@
-"""Inference backends and the :class:`Detector` that uses them.
+"""Inference backends and the :class:`BackendDetector` that uses them.
 
 ``TorchBackend`` (CPU, or CUDA with fp16), ``OnnxBackend`` (ONNX Runtime; needs only numpy and
 onnxruntime, no torch) and ``TensorRTBackend`` (an engine built from the ONNX file, when TensorRT
 is installed). Each takes an RGB ``(N, 3, H, W)`` float32 batch in ``[0, 1]`` and returns the
-decoded ``(N, candidates, 5 + classes)`` array; the :class:`Detector` adds letterboxing, NMS and the
-mapping back to original-image pixels. torch is imported only by ``TorchBackend``.
+decoded ``(N, candidates, 5 + classes)`` array; the :class:`BackendDetector` adds letterboxing,
+NMS and the mapping back to original-image pixels. torch is imported only by ``TorchBackend``.
 """
 
 from __future__ import annotations
@@ -16,8 +16,8 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from ground.detector.letterbox import letterbox, to_tensor_layout
-from ground.detector.postprocess import Detection, filter_predictions, to_detections
+from ground.detector.inference.letterbox import letterbox, to_tensor_layout
+from ground.detector.inference.postprocess import Detection, filter_predictions, to_detections
 
 
 class BackendUnavailable(RuntimeError):
@@ -185,8 +185,9 @@ class TensorRTBackend:
         return np.concatenate(outs)
 
 
-class Detector:
-    """Letterbox, run a backend, NMS, boxes in original pixels.
+class BackendDetector:
+    """A network on an inference backend, with its input size and NMS settings: letterbox, run the
+    backend, NMS, boxes in original pixels (of a BGR image).
 
     ``input_size`` is used when the backend has no fixed input (a multiple of 32).
     """
@@ -222,12 +223,3 @@ class Detector:
     def detect(self, image: NDArray[np.uint8], **kwargs: float) -> list[Detection]:
         """Detections in one BGR ``(H, W, 3)`` uint8 image, in its pixels."""
         return self.detect_batch([image], **kwargs)[0]
-
-
-def available_backends() -> dict[str, bool]:
-    """Which runtimes import here (without building anything)."""
-    import importlib.util
-
-    return {"torch": importlib.util.find_spec("torch") is not None,
-            "onnx": importlib.util.find_spec("onnxruntime") is not None,
-            "tensorrt": importlib.util.find_spec("tensorrt") is not None}

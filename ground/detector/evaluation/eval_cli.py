@@ -32,11 +32,11 @@ def run(args: argparse.Namespace) -> int:
     import json
     from pathlib import Path
 
+    from ground.detector.evaluation.evaluate import ROTATIONS, detector_predictor, evaluate
+    from ground.detector.inference.backends import BackendDetector, OnnxBackend, TorchBackend
+    from ground.detector.model.convert import WeightsError, load_weights
+    from ground.detector.training.dataset import load_split
     from panodock.errors import CliError
-    from ground.detector.backends import Detector, OnnxBackend, TorchBackend
-    from ground.detector.convert import WeightsError, load_weights
-    from ground.detector.dataset import load_split
-    from ground.detector.evaluate import ROTATIONS, detector_predictor, evaluate
 
     try:
         data = load_split(args.data, args.split)
@@ -46,8 +46,8 @@ def run(args: argparse.Namespace) -> int:
             model = load_weights(args.weights, official_pickle=args.official_pickle,
                                  keep_classes=(0,) if args.person_from_coco else None)
             backend = TorchBackend(model, device=args.device, threads=args.threads)
-        det = Detector(backend, input_size=args.img, conf_threshold=args.conf, iou_threshold=args.iou,
-                       classes=tuple(range(len(data.names))) if data.names else None)
+        det = BackendDetector(backend, input_size=args.img, conf_threshold=args.conf, iou_threshold=args.iou,
+                              classes=tuple(range(len(data.names))) if data.names else None)
         records = data.images[: args.limit] if args.limit else data.images
         report, curves = evaluate(detector_predictor(det), records, data.root, data.names or ("person",),
                                   model_name=args.name or Path(args.weights).stem, conf_threshold=args.conf,
@@ -64,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
         meta = {"weights": str(args.weights), "data": str(args.data), "split": args.split, "image_size": args.img}
         Path(args.json_out).write_text(json.dumps({**meta, **report.to_dict()}, indent=2))
     if args.plots:
-        from ground.detector.plots import plot_pr_curves
+        from ground.detector.evaluation.plots import plot_pr_curves
 
         for set_name, cur in curves.items():
             if cur:
