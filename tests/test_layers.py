@@ -118,3 +118,20 @@ def test_units_do_not_import_each_other_or_the_harness():
     assert violations_in(ROOT / "ground" / "tracking.py", "import air\n")
     assert violations_in(ROOT / "ground" / "cli.py", "from panodock.harness.cli import main\n")
     assert violations_in(ROOT / "panodock" / "harness" / "sim" / "closed_loop.py", "import air, ground\n") == []
+
+
+def test_no_hand_written_module_is_over_the_size_limit():
+    from panodock.harness.module_table import MAX_LINES, module_rows
+
+    too_long = [f"{r.path} ({r.lines} lines)" for r in module_rows() if r.lines > MAX_LINES]
+    assert too_long == []
+
+
+def test_every_module_says_what_it_holds_and_the_readme_lists_it():
+    from panodock.harness.module_table import README, module_rows, readme_with_table, table_markdown
+
+    rows = module_rows()
+    assert [str(r.path) for r in rows if not r.summary and r.path.name != "__init__.py"] == []
+    readme = README.read_text(encoding="utf-8")
+    assert readme_with_table(readme, table_markdown(rows)) == readme, \
+        "run: python -m panodock.harness.module_table --write"
