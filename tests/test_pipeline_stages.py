@@ -216,6 +216,25 @@ def test_the_stages_and_the_sender_take_new_settings_and_share_one_calibration()
     assert (status.calibration_crc, status.fisheye_cx, status.fisheye_radius) == (proc.calibration.crc, 330, 230)
     assert (status.yaw_offset_cdeg, status.range_dm, status.pad_id) == (3000, 50, 3)
 
+
+def test_a_calibration_change_moves_the_detectors_circle_crop_too():
+    base = FisheyeCamera.centred(640, 480, radius=230.0)
+    yolo = YoloDetector(object(), crop=CircleCrop.for_camera(base))
+    proc = FrameProcessor(yolo, _TwoMetres(), base, PersonTracker(), base_camera=base)
+    assert (yolo.crop.x0, yolo.crop.y0, yolo.crop.x1, yolo.crop.y1) == (90, 10, 550, 470)
+    store = ParamStore(GROUND_PARAMS)
+    store.set("PDG_FISH_CX", 300.0)
+    store.set("PDG_FISH_R", 200.0)
+    proc.apply(PipelineSettings.from_store(store))
+    assert (yolo.crop.x0, yolo.crop.y0, yolo.crop.x1, yolo.crop.y1) == (100, 40, 500, 440)
+    assert proc.calibration.camera.cx == 300.0 and proc.calibration_error is None
+    before = (yolo.crop, proc.calibration)
+    store.set("PDG_FISH_CX", 5000.0)  # the circle leaves the 640 px image: nothing changes, the reason is kept
+    proc.apply(PipelineSettings.from_store(store))
+    assert (yolo.crop, proc.calibration) == before
+    assert "outside the 640x480 image" in proc.calibration_error
+
+
 def test_video_file_and_folder_sources_deliver_every_frame_then_end(tmp_path):
     import cv2
 

@@ -14,7 +14,7 @@ import numpy as np
 
 from ground.calibration import Calibration
 from ground.localization.locate import localize_boxes
-from ground.pipeline.detectors import YoloDetector
+from ground.pipeline.detectors import CircleCrop, YoloDetector
 from ground.pipeline.types import CameraFrame, DetectedBox, DistanceEstimator, FrameDetector, ProcessedFrame
 from ground.tracking import Measurement, PersonTracker
 from panodock.fisheye import FisheyeCamera
@@ -38,6 +38,7 @@ class FrameProcessor:
         self.detector = detector
         self.distance = distance
         self.calibration = Calibration(camera)
+        self.calibration_error: str | None = None
         self.base_camera = base_camera
         self.tracker = tracker
         self.conf_threshold = conf_threshold
@@ -54,11 +55,25 @@ class FrameProcessor:
         cam = self.camera
         camera = settings.camera(cam.width, cam.height, self.base_camera)
         if camera != cam:
-            self.calibration = Calibration(camera)
+            self._take_camera(camera)
         self.conf_threshold = settings.conf_threshold
         if isinstance(self.detector, YoloDetector):
             self.detector.apply(settings)
         self.tracker.config = settings.tracker_config
+
+    def _take_camera(self, camera: FisheyeCamera) -> None:
+        """Use ``camera`` for localization and for the detector's circle crop alike; a camera whose
+        circle misses the image changes nothing (the reason is kept in :attr:`calibration_error`)."""
+        crop = None
+        if isinstance(self.detector, YoloDetector) and self.detector.crop is not None:
+            try:
+                crop = CircleCrop.for_camera(camera)
+            except ValueError as exc:
+                self.calibration_error = str(exc)
+                return
+            self.detector.crop = crop
+        self.calibration = Calibration(camera)
+        self.calibration_error = None
 
     def detect(self, frame: CameraFrame) -> list[DetectedBox]:
         """Boxes of ``frame`` worth localizing (none when there is no detector)."""
