@@ -4,13 +4,18 @@ rules between them."""
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
+from dataclasses import replace
 
 from panodock.params import ParamSpec as P
 from panodock.params import ParamTable
 
 AIR_COMPONENT_ID = 191  # MAV_COMP_ID_ONBOARD_COMPUTER
 
-AIR_PARAMS = ParamTable("air", "PDA_", [
+LIVE_PARAMS = frozenset({"PDA_ALPHA", "PDA_HOVER_TMO", "PDA_R_MARGIN", "PDA_CLEAR_DWELL", "PDA_BAT_LOW"})
+"""Parameters a running air unit applies at once, in flight too (the mission reads them at each tick);
+every other one is read at start (``reboot_required`` in the table: the CLI and the reference say so)."""
+
+_AIR_SPECS = [
     P("PDA_R_SCAN", "float", 3.0, 0.5, 12.0, "m",
       "Scan radius r_s around the pad: anyone inside it during pre-landing makes the vehicle retreat and hover."),
     P("PDA_R_SEARCH", "float", 1.0, 0.1, 12.0, "m",
@@ -56,7 +61,10 @@ AIR_PARAMS = ParamTable("air", "PDA_", [
     P("PDA_OFFB_BACKOFF", "float", 1.0, 0.1, 30.0, "s", "First wait before retrying OFFBOARD (doubles each time)."),
     P("PDA_CMD_TMO", "float", 1.5, 0.2, 10.0, "s", "Time to wait for a COMMAND_ACK."),
     P("PDA_SYSID", "int32", 1, 1, 255, "", "MAVLink system id of the vehicle (same as PX4's MAV_SYS_ID)."),
-])
+]
+
+AIR_PARAMS = ParamTable("air", "PDA_", [replace(s, reboot_required=s.name not in LIVE_PARAMS) for s in _AIR_SPECS],
+                        rules=lambda values: cross_parameter_problems(values))
 
 
 # Rules that tie parameters together; a rule whose parameters are not all given is not checked.

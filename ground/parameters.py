@@ -2,12 +2,17 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 from panodock.params import ParamSpec as P
 from panodock.params import ParamTable
 
 GROUND_COMPONENT_ID = 100  # MAV_COMP_ID_CAMERA
 
-GROUND_PARAMS = ParamTable("ground", "PDG_", [
+RESTART_PARAMS = frozenset({"PDG_SYSID", "PDG_SIGNING", "PDG_INPUT_SIZE", "PDG_VEH_SYSID"})
+"""Read once at start (links, signing, the detector's input); every other PDG_* applies at once."""
+
+_GROUND_SPECS = [
     P("PDG_PAD_ID", "int32", 1, 1, 255, "", "Id of this pad, sent in every message."),
     P("PDG_SYSID", "int32", 200, 1, 255, "", "MAVLink system id of the pad unit."),
     P("PDG_CONF_THR", "float", 0.4, 0.01, 0.99, "", "Detector confidence threshold."),
@@ -36,4 +41,10 @@ GROUND_PARAMS = ParamTable("ground", "PDG_", [
     P("PDG_RANGE", "float", 6.0, 1.0, 12.7, "m", "Distance up to which the pad vouches to see people."),
     P("PDG_SIGNING", "int32", 1, 0, 1, "", "Sign the pad link (MAVLink 2 signing).",
       values=((0, "unsigned (testing only)"), (1, "signed"))),
-])
+    P("PDG_VEH_SYSID", "int32", 1, 1, 255, "",
+      "MAVLink system id of the vehicle (its MAV_SYS_ID): on the GCS link (--gcs) the pad answers as a "
+      "component of this system, so a ground station lists the pad's parameters with the vehicle's."),
+]
+
+GROUND_PARAMS = ParamTable("ground", "PDG_", [replace(s, reboot_required=s.name in RESTART_PARAMS)
+                                              for s in _GROUND_SPECS])

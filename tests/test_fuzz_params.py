@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 
 from air.parameters import AIR_PARAMS
 from panodock.dialect import mavlink
-from panodock.params import ParamStore
+from panodock.params import ParamError, ParamStore
 from panodock.params.protocol import ParamProtocol
 from panodock.params.store import FILE_FORMAT
 
@@ -136,8 +136,8 @@ def test_any_parameter_file_loads_without_raising(tmp_path_factory, content):
     path.write_bytes(content)
     store, report = ParamStore.open(AIR_PARAMS, path)
     _check_store(store)
-    if report.moved_aside is not None:  # unreadable: kept aside, defaults used, the path reported
-        assert not path.exists() and report.moved_aside.read_bytes() == content
+    if report.unreadable:  # unreadable: left untouched, defaults used, the path reported
+        assert path.read_bytes() == content
         assert store.snapshot() == AIR_PARAMS.defaults() and str(path) in report.problems[0]
     else:
         body = json.loads(content)
@@ -162,7 +162,10 @@ def test_saved_values_come_back_exactly_after_a_restart(tmp_path_factory, change
     store, _ = ParamStore.open(AIR_PARAMS, path)
     for name, value in changes:
         if _accepted(name, value):
-            store.set(name, value)
+            try:
+                store.set(name, value)
+            except ParamError:  # a rule between parameters: refused, nothing saved
+                assert store.problems_if(name, AIR_PARAMS[name].coerce(value))
     again, report = ParamStore.open(AIR_PARAMS, path)
     assert report.problems == ()
     assert again.snapshot() == store.snapshot()

@@ -70,18 +70,54 @@ def test_file_is_written_atomically_and_survives_a_restart(tmp_path):
     store.set("PDA_ALPHA", 1.5)
     assert [p.name for p in tmp_path.iterdir()] == ["air.json"]  # no temp file left behind
     again, report = ParamStore.open(AIR_PARAMS, path)
-    assert again.get("PDA_ALPHA") == 1.5 and report.loaded == len(AIR_PARAMS)
+    assert again.get("PDA_ALPHA") == 1.5 and report.loaded == 1  # only what a user set is saved
+    assert json.loads(path.read_text())["params"] == {"PDA_ALPHA": 1.5}
 
 
-def test_corrupt_file_is_reported_by_path_kept_aside_and_defaults_used(tmp_path):
+def test_a_value_derived_at_run_time_is_never_saved(tmp_path):
+    path = tmp_path / "ground.json"
+    store, _ = ParamStore.open(GROUND_PARAMS, path)
+    store.set("PDG_CAM_YAW", 37.5, persist=False)  # as the camera model does
+    store.set("PDG_CONF_THR", 0.5)
+    assert json.loads(path.read_text())["params"] == {"PDG_CONF_THR": 0.5}
+
+
+def test_corrupt_file_is_reported_by_path_left_untouched_and_never_overwritten(tmp_path):
     path = tmp_path / "air.json"
-    path.write_text('{"format": "panodock-params/1", "unit": "air", "params": {"PDA_ALPHA": 1.')
+    content = '{"format": "panodock-params/1", "unit": "air", "params": {"PDA_ALPHA": 1.'
+    path.write_text(content)
     store, report = ParamStore.open(AIR_PARAMS, path)
-    assert str(path) in report.problems[0] and "using defaults" in report.problems[0]
+    assert report.unreadable and str(path) in report.problems[0] and "left untouched" in report.problems[0]
     assert store.get("PDA_ALPHA") == 1.0
-    assert report.moved_aside is not None and report.moved_aside.read_text().endswith("1.")
-    store.set("PDA_ALPHA", 2.0)  # the new file does not overwrite the corrupt one
-    assert report.moved_aside.exists()
+    with pytest.raises(ParamError, match="not overwritten"):
+        store.set("PDA_ALPHA", 2.0)
+    assert store.get("PDA_ALPHA") == 1.0
+    assert [p.name for p in tmp_path.iterdir()] == ["air.json"] and path.read_text() == content
+
+
+def test_a_file_that_cannot_be_written_changes_nothing(tmp_path):
+    where = tmp_path / "dir.json"
+    where.mkdir()
+    store, report = ParamStore.open(AIR_PARAMS, where)
+    assert report.unreadable
+    with pytest.raises(ParamError):
+        store.set("PDA_ALPHA", 2.0)
+    assert where.is_dir() and list(where.iterdir()) == [] and store.get("PDA_ALPHA") == 1.0
+    store, _ = ParamStore.open(AIR_PARAMS, "/proc/panodock-test.json")
+    with pytest.raises(ParamError, match="cannot write"):
+        store.set("PDA_ALPHA", 2.0)
+    assert store.get("PDA_ALPHA") == 1.0
+
+
+def test_rules_between_parameters_are_checked_at_set_time():
+    store = ParamStore(AIR_PARAMS)
+    with pytest.raises(ParamError, match="PDA_R_SEARCH 5 m exceeds PDA_R_SCAN 3 m") as refused:
+        store.set("PDA_R_SEARCH", 5)
+    assert len(refused.value.short) <= 50 and store.get("PDA_R_SEARCH") == 1.0
+    store.set("PDA_R_SCAN", 6)
+    assert store.set("PDA_R_SEARCH", 5) == 5.0
+    with pytest.raises(ParamError, match="PDA_R_SEARCH 5 m exceeds PDA_R_SCAN 0.6 m"):
+        store.set("PDA_R_SCAN", 0.6)
 
 
 def test_out_of_range_value_in_file_keeps_default_and_is_reported(tmp_path):
@@ -105,15 +141,41 @@ def test_protocol_answers_only_its_component_and_refuses_nan():
     proto = ParamProtocol(ParamStore(AIR_PARAMS), system_id=1, component_id=191)
     other = mavlink.MAVLink_param_request_list_message(1, 42)
     assert proto.handle(other) == []
+    assert proto.handle(mavlink.MAVLink_param_request_list_message(0, 0)) == []  # system 0 is not ours
+    assert proto.handle(mavlink.MAVLink_param_request_list_message(2, 191)) == []
     everyone = proto.handle(mavlink.MAVLink_param_request_list_message(1, 0))
     assert [m.param_index for m in everyone] == list(range(len(AIR_PARAMS)))
     assert {m.param_count for m in everyone} == {len(AIR_PARAMS)}
     nan_set = mavlink.MAVLink_param_set_message(1, 191, b"PDA_ALPHA", float("nan"), MAV_PARAM_TYPE_REAL32)
-    text, value = proto.handle(nan_set)
+    value, error, text = proto.handle(nan_set)
     assert text.get_type() == "STATUSTEXT" and "finite" in str(text.text)
+    assert error.get_type() == "PARAM_ERROR" and error.error == mavlink.MAV_PARAM_ERROR_VALUE_OUT_OF_RANGE
     assert value.param_value == 1.0 and proto.refused == 1
     by_index = proto.handle(mavlink.MAVLink_param_request_read_message(1, 191, b"", 2))
     assert by_index[0].param_id == AIR_PARAMS.at(2).name
+
+
+def test_a_set_of_the_wrong_type_is_refused_at_once_with_the_current_value():
+    refusals = []
+    store = ParamStore(AIR_PARAMS)
+    proto = ParamProtocol(store, system_id=1, component_id=191, on_refused=lambda n, why: refusals.append(why))
+    as_int = mavlink.MAVLink_param_set_message(1, 191, b"PDA_ALPHA", encode_value(3, MAV_PARAM_TYPE_INT32),
+                                               MAV_PARAM_TYPE_INT32)
+    value, error, text = proto.handle(as_int)
+    assert value.param_value == 1.0 and value.param_type == MAV_PARAM_TYPE_REAL32 and store.get("PDA_ALPHA") == 1.0
+    assert str(text.text) == "PDA_ALPHA: is REAL32, not INT32" and "INT32" in refusals[0]
+    as_float = mavlink.MAVLink_param_set_message(1, 191, b"PDA_OFFB_RETRY", 3.0, MAV_PARAM_TYPE_REAL32)
+    value, *_ = proto.handle(as_float)
+    assert decode_value(value.param_value, MAV_PARAM_TYPE_INT32) == 5 and store.get("PDA_OFFB_RETRY") == 5
+
+
+@pytest.mark.parametrize("name, value", [("PDA_R_SCAN", 99.0), ("PDA_R_SEARCH", 5.0), ("PDA_HOVER_TMO", 1e9),
+                                         ("PDA_R_DANGER", 4.9), ("PDA_PRELAND_ALT", 19.0)])
+def test_every_refusal_reason_fits_a_statustext(name, value):
+    proto = ParamProtocol(ParamStore(AIR_PARAMS), system_id=1, component_id=191)
+    *_, text = proto.handle(mavlink.MAVLink_param_set_message(1, 191, name.encode(), value, MAV_PARAM_TYPE_REAL32))
+    assert text.get_type() == "STATUSTEXT" and len(text.text) <= 50 and name in text.text
+    assert not text.text.endswith("~")  # a whole sentence, not a cut one
 
 
 def test_a_real_gcs_lists_and_sets_parameters_and_the_file_survives_a_restart(tmp_path, udp_port):

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from typing import Literal
 
@@ -20,7 +20,14 @@ _INT32_MIN, _INT32_MAX = -(2**31), 2**31 - 1
 
 
 class ParamError(ValueError):
-    """A parameter name or value that the table refuses (the message says why and the range)."""
+    """A parameter name or value that the table refuses (the message says why and the range).
+
+    ``short`` is the same reason in at most 50 characters (a STATUSTEXT) where the message is longer.
+    """
+
+    def __init__(self, message: str, short: str | None = None) -> None:
+        super().__init__(message)
+        self.short = short if short is not None else message
 
 
 @dataclass(frozen=True)
@@ -33,6 +40,7 @@ class ParamSpec:
     unit: str
     description: str
     values: tuple[tuple[int, str], ...] = ()  # for enumerated int32 parameters
+    reboot_required: bool = False  # a change takes effect at the unit's next start (PX4's @reboot_required)
 
     def __post_init__(self) -> None:
         if len(self.name) > PARAM_ID_LEN or not _NAME_RE.match(self.name):
@@ -66,29 +74,34 @@ class ParamSpec:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ParamError(f"{self.name}: {value!r} is not a number; allowed {self.range_text()}")
         if not math.isfinite(value):
-            raise ParamError(f"{self.name}: {value} is not a finite number; allowed {self.range_text()}")
+            raise ParamError(f"{self.name}: {value} is not a finite number; allowed {self.range_text()}",
+                             f"{self.name}: not a finite number")
         if self.type == "int32":
             if not float(value).is_integer():
-                raise ParamError(f"{self.name}: {value} is not an integer; allowed {self.range_text()}")
+                raise ParamError(f"{self.name}: {value} is not an integer; allowed {self.range_text()}",
+                                 f"{self.name}: {value:g} is not an integer")
             value = int(value)
             if not _INT32_MIN <= value <= _INT32_MAX:
                 raise ParamError(f"{self.name}: {value} does not fit int32")
         else:
             value = float(value)
         if not self.min <= value <= self.max:
-            raise ParamError(f"{self.name}: {value:g} outside the allowed range {self.range_text()}")
+            raise ParamError(f"{self.name}: {value:g} outside the allowed range {self.range_text()}",
+                             f"{self.name}: {value:g} not in {self.range_text()}")
         if self.values and value not in {v for v, _ in self.values}:
             allowed = ", ".join(f"{v} ({label})" for v, label in self.values)
-            raise ParamError(f"{self.name}: {value} is not one of {allowed}")
+            raise ParamError(f"{self.name}: {value} is not one of {allowed}", f"{self.name}: {value} not allowed")
         return value
 
 
 class ParamTable:
     """An ordered, fixed set of :class:`ParamSpec` sharing one name prefix."""
 
-    def __init__(self, unit: str, prefix: str, specs: Iterable[ParamSpec]) -> None:
+    def __init__(self, unit: str, prefix: str, specs: Iterable[ParamSpec],
+                 rules: Callable[[Mapping[str, float | int]], list[str]] | None = None) -> None:
         self.unit = unit
         self.prefix = prefix
+        self.rules = rules  # the problems between parameters of a value set, one sentence each (or none)
         self._specs = tuple(specs)
         self._by_name = {s.name: s for s in self._specs}
         if len(self._by_name) != len(self._specs):
@@ -120,16 +133,20 @@ class ParamTable:
         except KeyError:
             raise ParamError(f"{self.unit}: unknown parameter {name!r}") from None
 
+    def rule_problems(self, values: Mapping[str, float | int]) -> list[str]:
+        return list(self.rules(values)) if self.rules is not None else []
+
     def defaults(self) -> dict[str, float | int]:
         return {s.name: (int(s.default) if s.type == "int32" else float(s.default)) for s in self._specs}
 
     def markdown(self) -> str:
         """The parameter reference of this unit as a markdown table."""
-        rows = [f"| Name | Type | Default | Range | Description |", "| --- | --- | --- | --- | --- |"]
+        rows = ["| Name | Type | Default | Range | Applies | Description |", "| --- | --- | --- | --- | --- | --- |"]
         for s in self._specs:
             default = str(int(s.default)) if s.type == "int32" else f"{s.default:g}"
             desc = s.description
             if s.values:
                 desc += " Values: " + ", ".join(f"{v} = {label}" for v, label in s.values) + "."
-            rows.append(f"| `{s.name}` | {s.type} | {default} | {s.range_text()} | {desc} |")
+            applies = "after restart" if s.reboot_required else "at once"
+            rows.append(f"| `{s.name}` | {s.type} | {default} | {s.range_text()} | {applies} | {desc} |")
         return "\n".join(rows) + "\n"
