@@ -31,7 +31,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--link", default="udpout:127.0.0.1:14600",
                    help="MAVLink URL of the pad link (udpout:, udpin:, tcp:, /dev/ttyX:BAUD; 'none' = no link)")
     p.add_argument("--key", type=Path, default=None, help="32-byte signing key file of the pad link")
-    p.add_argument("--gcs", default=None, help="extra MAVLink URL serving only the parameters (e.g. udpin:0.0.0.0:14650)")
+    p.add_argument("--gcs", default=None,
+                   help="MAVLink URL for a ground station (e.g. udpin:0.0.0.0:14650): the pad's PDG_* parameters, "
+                        "served as compid 100 of the vehicle's system PDG_VEH_SYSID")
     p.add_argument("--params", type=Path, default=None, help=f"parameter file (default {DEFAULT_PARAMS})")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                    help="set a parameter for this run (not saved), e.g. --set PDG_PUB_RATE=20")
@@ -68,6 +70,7 @@ def _size(text: str | None) -> tuple[int, int] | None:
 def run(args: argparse.Namespace) -> int:
     from ground.parameters import GROUND_COMPONENT_ID, GROUND_PARAMS
     from ground.pipeline.build import BuildError, GroundConfig, build_pipeline
+    from panodock.dialect import mavlink
     from panodock.link import LinkError, MavLink
     from panodock.params import ParamError, ParamStore
     from panodock.params.server import ParamServer
@@ -92,8 +95,11 @@ def run(args: argparse.Namespace) -> int:
             fps=args.fps, size=_size(args.size), oracle_miss_rate=args.oracle_miss_rate, seed=args.seed)
         pipeline = build_pipeline(config, store)
         if args.gcs:
-            gcs = ParamServer(MavLink(args.gcs, source_system=int(store.get("PDG_SYSID")),
-                                      source_component=GROUND_COMPONENT_ID), store).start()
+            # as a component of the vehicle's system (PDG_VEH_SYSID), so that QGC lists the pad's
+            # parameters with the vehicle's (QGC groups components by system id)
+            gcs = ParamServer(MavLink(args.gcs, source_system=int(store.get("PDG_VEH_SYSID")),
+                                      source_component=GROUND_COMPONENT_ID), store, mav_type=mavlink.MAV_TYPE_CAMERA,
+                              ).start()
     except (ParamError, KeyFileError, BuildError, LinkError, ValueError) as exc:
         print(f"panodock ground: error: {exc}", file=sys.stderr)
         return 2
