@@ -55,6 +55,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--duration", type=float, default=None, help="stop after this many seconds")
     p.add_argument("--max-frames", type=int, default=None, help="stop after this many processed frames")
     p.add_argument("--seed", type=int, default=0, help="random seed of the oracle detector")
+    p.add_argument("--allow-degraded", action="store_true",
+                   help="run even with a start-up problem (no detector weights, no distance model, broker "
+                        "unreachable): the status says so; without it such a problem stops the start")
+    p.add_argument("--json", action="store_true", help="print health changes and status as JSON lines")
+    p.add_argument("--quiet", action="store_true", help="print only errors and the final summary")
+    p.add_argument("--status-period", type=float, default=5.0, metavar="S", help="seconds between status lines")
 
 
 def _size(text: str | None) -> tuple[int, int] | None:
@@ -76,7 +82,13 @@ def run(args: argparse.Namespace) -> int:
     from panodock.params.server import ParamServer
     from panodock.signing import KeyFileError, load_key
 
+    from panodock.console import Console, Ticker
+
+    console = Console("ground", as_json=args.json, quiet=args.quiet)
     store, report = ParamStore.open(GROUND_PARAMS, args.params or DEFAULT_PARAMS.expanduser())
+    if report.unreadable:
+        print(f"panodock ground: error: {report.problems[0]}", file=sys.stderr)
+        return 2
     for problem in report.problems:
         print(f"warning: {problem}", file=sys.stderr)
     gcs = None
@@ -86,6 +98,13 @@ def run(args: argparse.Namespace) -> int:
             if not sep:
                 raise ValueError(f"--set wants NAME=VALUE, got {item!r}")
             store.set(name.strip().upper(), value, persist=False)
+        if args.weights is not None and not args.weights.is_file():
+            raise ValueError(f"--weights {args.weights}: no such file")
+        for url in (args.link, args.gcs):
+            if url and url != "none":
+                check_url(url)
+        if args.mqtt and not args.allow_degraded:
+            _check_broker(args.mqtt)
         key = load_key(args.key) if args.key is not None else None
         config = GroundConfig(
             source=args.source, link_url=None if args.link == "none" else args.link, key=key,
@@ -103,8 +122,40 @@ def run(args: argparse.Namespace) -> int:
     except (ParamError, KeyFileError, BuildError, LinkError, ValueError) as exc:
         print(f"panodock ground: error: {exc}", file=sys.stderr)
         return 2
-    for problem in pipeline.parts.problems:
-        print(f"warning: {problem}", file=sys.stderr)
+    problems = list(pipeline.parts.problems)
+    if problems and not args.allow_degraded:
+        if gcs is not None:
+            gcs.stop()
+        if pipeline.parts.link is not None:
+            pipeline.parts.link.close()
+        more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
+        print(f"panodock ground: error: {problems[0]}{more}; fix it, or run with --allow-degraded", file=sys.stderr)
+        return 2
+    for problem in problems:
+        console.line("warning", f"DEGRADED: {problem}")
+    seen = {"persons": 0, "health": None}
+    pipeline.on_frame.append(lambda frame: seen.__setitem__("persons", len(frame.persons)))
+
+    def on_status(health) -> None:
+        name = _HEALTH.get(health.health, str(health.health))
+        if name != seen["health"]:
+            console.line("change", f"health {seen['health'] or 'START'} -> {name}", health=name, faults=health.faults)
+            seen["health"] = name
+
+    def status_line() -> None:
+        st, b = pipeline.stats, pipeline.parts.broadcaster
+        link = "no link" if pipeline.parts.link is None else f"{args.link} sent {b.frames_sent if b else 0}"
+        if pipeline.parts.link is not None and args.link.startswith("udpin:") and not pipeline.parts.link.stats.received:
+            link += " (no peer heard yet: nothing delivered)"
+        frame_age = "none" if pipeline._last_frame_at is None else f"{pipeline.clock.now() - pipeline._last_frame_at:.2f}s"
+        console.line("status", f"{seen['health'] or 'START'} | {pipeline._rate.rate(pipeline.clock.now()):.1f} Hz | "
+                     f"{seen['persons']} persons | camera frame age {frame_age} | link {link} | "
+                     f"processed {st.processed}" + (" | DEGRADED" if problems else ""),
+                     processed=st.processed, persons=seen["persons"], degraded=bool(problems))
+
+    pipeline.on_status.append(on_status)
+    console.line("change", f"started: camera {args.source}, link {args.link}, parameters {store.path}")
+    ticker = Ticker(status_line, max(0.5, args.status_period)).start()
     stop = {"now": False}
 
     def on_signal(_signum: int, _frame: object) -> None:
@@ -112,9 +163,11 @@ def run(args: argparse.Namespace) -> int:
 
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
+    _HEALTH.update(_health_names())
     try:
         stats = pipeline.run(duration_s=args.duration, max_frames=args.max_frames, stop_requested=lambda: stop["now"])
     finally:
+        ticker.stop()
         if gcs is not None:
             gcs.stop()
         if pipeline.parts.mqtt is not None:
@@ -124,16 +177,53 @@ def run(args: argparse.Namespace) -> int:
     summary = stats.as_dict()
     b = pipeline.parts.broadcaster
     if b is not None:
-        summary.update(frames_sent=b.frames_sent, frames_skipped=b.frames_skipped)
-    print(json.dumps(summary))
+        delivered_to_peer = not (args.link.startswith("udpin:") and pipeline.parts.link.stats.received == 0)
+        summary.update(frames_sent=b.frames_sent if delivered_to_peer else 0, frames_skipped=b.frames_skipped)
+    console.line("summary", json.dumps(summary), **summary)
     return 0
 
 
+_HEALTH = {}
+
+
+def _health_names() -> dict[int, str]:
+    from panodock.dialect import mavlink
+
+    return {getattr(mavlink, n): n.removeprefix("PANODOCK_PAD_HEALTH_") for n in dir(mavlink)
+            if n.startswith("PANODOCK_PAD_HEALTH_") and isinstance(getattr(mavlink, n), int)}
+
+
+def check_url(url: str) -> None:
+    """ValueError (one line) for a MAVLink URL whose port is not 1..65535."""
+    if url.startswith(("udpin:", "udpout:", "tcp:", "tcpin:")):
+        host, _, port = url.split(":", 1)[1].rpartition(":")
+        if not port.isdigit() or not 1 <= int(port) <= 65535:
+            raise ValueError(f"{url}: the port must be 1 to 65535")
+
+
+def _check_broker(url: str) -> None:
+    """ValueError at once when the MQTT broker of ``url`` cannot be reached (a misspelled host, no broker)."""
+    import socket
+    from urllib.parse import urlparse
+
+    parsed = urlparse(url)
+    if parsed.scheme not in ("mqtt", "mqtts", "tcp") or not parsed.hostname:
+        raise ValueError(f"--mqtt {url}: use mqtt://HOST[:PORT]")
+    port = parsed.port or (8883 if parsed.scheme == "mqtts" else 1883)
+    try:
+        socket.create_connection((parsed.hostname, port), timeout=3.0).close()
+    except OSError as exc:
+        raise ValueError(f"--mqtt {url}: broker not reachable ({exc.strerror or exc}); "
+                         "or run with --allow-degraded") from None
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="panodock-ground", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    from panodock.errors import OneLineParser, run_guarded, version
+
+    parser = OneLineParser(prog="panodock-ground", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--version", action="version", version=f"panodock-ground {version()}")
     add_arguments(parser)
-    return run(parser.parse_args(argv))
+    return run_guarded("panodock-ground", run, parser.parse_args(argv))
 
 
 if __name__ == "__main__":

@@ -12,7 +12,7 @@ import importlib
 import sys
 from collections.abc import Sequence
 
-from panodock.errors import CliError
+from panodock.errors import OneLineParser, run_guarded, version  # noqa: F401  (the units' CLIs use them)
 
 SUBCOMMANDS = (
     "panodock.harness.cli.params_cmd",
@@ -29,13 +29,12 @@ SUBCOMMANDS = (
 )
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # one line, exit 2
-        self.exit(2, f"{self.prog}: error: {message}\n")
+_Parser = OneLineParser
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="panodock", description="Safe PX4 landings around people (no ROS).")
+    parser.add_argument("--version", action="version", version=f"panodock {version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
     for name in SUBCOMMANDS:
@@ -46,13 +45,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    try:
-        return int(args.func(args) or 0)
-    except CliError as exc:
-        print(f"panodock {args.command}: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        return 130
+    return run_guarded(f"panodock {args.command}", args.func, args)
 
 
 if __name__ == "__main__":

@@ -17,7 +17,7 @@ import json
 import sys
 from pathlib import Path
 
-from panodock.errors import CliError
+from panodock.errors import CliError, bounded, needs_module
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -29,7 +29,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.add_argument("--plot", type=Path, default=None, help="write the run's figure (PNG)")
-    p.add_argument("--alpha", type=float, default=None, help="override PDA_ALPHA")
+    p.add_argument("--alpha", type=bounded(float, 0.0, 4.0, "--alpha (PDA_ALPHA)"), default=None,
+                   help="override PDA_ALPHA (0 to 4)")
     p.add_argument("--lockstep", action="store_true", help="simulated clock, far faster than real time")
     p.add_argument("--fcu", default=None, help="fly another MAVLink vehicle (e.g. PX4 SITL udpin:0.0.0.0:14540)")
     p.add_argument("--log", type=Path, default=None, help="write the air unit's event log (JSON lines)")
@@ -48,10 +49,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--fault-matrix", action="store_true",
                    help="run every built-in scenario under the fault matrix (lockstep) and print the table")
     p.add_argument("--markdown", type=Path, default=None, help="with --fault-matrix: write the table here")
-    p.add_argument("--monte-carlo", type=int, default=0, metavar="N", help="run N randomized scenarios")
+    p.add_argument("--monte-carlo", type=bounded(int, 1, None, "--monte-carlo N"), default=None, metavar="N",
+                   help="run N (at least 1) randomized scenarios")
     p.add_argument("--algorithm", choices=("ours", "paper", "both"), default="both",
                    help="with --monte-carlo: which mission algorithm(s) to run")
-    p.add_argument("--workers", type=int, default=0, help="with --monte-carlo: processes (0 = all cores)")
+    p.add_argument("--workers", type=bounded(int, 0, None, "--workers"), default=0, help="with --monte-carlo: processes (0 = all cores)")
     p.add_argument("--world", choices=("easy", "realistic"), default="easy",
                    help="with --monte-carlo: the original scenario distribution (easy, the same scenarios for "
                         "the same seeds) or the realistic world (estimate drift, wind, occlusion, per-person bias, "
@@ -87,7 +89,9 @@ def run(args: argparse.Namespace) -> int:
             args.markdown.write_text(text, encoding="utf-8")
         print(json.dumps(report["summary"], indent=2) if args.json else text)
         return 0 if report["summary"]["unsafe"] == 0 else 1
-    if args.monte_carlo:
+    if args.plot is not None:
+        needs_module("matplotlib", "sim", "--plot")
+    if args.monte_carlo is not None:
         from panodock.harness.sim.monte_carlo import run_monte_carlo
 
         try:
