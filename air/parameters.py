@@ -11,9 +11,11 @@ from panodock.params import ParamTable
 
 AIR_COMPONENT_ID = 191  # MAV_COMP_ID_ONBOARD_COMPUTER
 
-LIVE_PARAMS = frozenset({"PDA_ALPHA", "PDA_HOVER_TMO", "PDA_R_MARGIN", "PDA_CLEAR_DWELL", "PDA_BAT_LOW"})
-"""Parameters a running air unit applies at once, in flight too (the mission reads them at each tick);
-every other one is read at start (``reboot_required`` in the table: the CLI and the reference say so)."""
+LIVE_PARAMS: frozenset[str] = frozenset()
+"""Parameters a running air unit applies at once. None yet: the companion reads its parameters when it
+starts, so every PDA_* is flagged ``reboot_required`` (the CLI and the reference say so). Candidates
+to apply in flight once the mission can take a new configuration: PDA_ALPHA, PDA_HOVER_TMO,
+PDA_R_MARGIN, PDA_CLEAR_DWELL."""
 
 _AIR_SPECS = [
     P("PDA_R_SCAN", "float", 3.0, 0.5, 12.0, "m",

@@ -99,8 +99,10 @@ def test_params_get_finds_the_unit_and_set_says_when_it_applies(tmp_path, capsys
     assert capsys.readouterr().out.strip() == "6.0"
     assert main(["params", "set", "--file", str(path), "PDG_SYSID", "201"]) == 0
     assert "takes effect after a restart" in capsys.readouterr().out
-    assert main(["params", "set", "--file", str(tmp_path / "a.json"), "PDA_ALPHA", "2"]) == 0
+    assert main(["params", "set", "--file", str(path), "PDG_RANGE", "7"]) == 0
     assert "applies it at once" in capsys.readouterr().out
+    assert main(["params", "set", "--file", str(tmp_path / "a.json"), "PDA_ALPHA", "2"]) == 0
+    assert "takes effect after a restart" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize("argv", [["--version"]])

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from panodock.figures import pyplot, save_figure
+from panodock.figures import draw_states, pyplot, save_figure
 from panodock.harness.sim.result import SimResult
 
 
@@ -53,17 +53,7 @@ def plot_run(result: SimResult, path: str | Path) -> Path:
 
     heights = [pad[2] - p[2] for p in track.vehicle]
     ax_h.plot(track.t, heights, color="tab:blue")
-    segments = []
-    for t, state in zip(track.t, track.state):
-        if not segments or segments[-1][2] != state:
-            segments.append([t, t, state])
-        segments[-1][1] = t
-    colours = plt.get_cmap("tab20")
-    names = sorted({s for _, _, s in segments})
-    for t0, t1, state in segments:
-        ax_h.axvspan(t0, t1, color=colours(names.index(state) % 20), alpha=0.25, lw=0)
-    for name in names:
-        ax_h.plot([], [], lw=8, alpha=0.4, color=colours(names.index(name) % 20), label=name)
+    draw_states(ax_h, track.t, track.state)
     ax_h.set_xlabel("time [s]")
     ax_h.set_ylabel("height above pad [m]")
     ax_h.grid(alpha=0.3)
