@@ -105,8 +105,8 @@ def run(args: argparse.Namespace) -> int:
     if result.problems:
         print("panodock air: refusing to fly: " + "; ".join(result.problems), file=sys.stderr)
         return 3
-    console.line("summary", f"outcome {result.outcome} in state {result.state}", outcome=result.outcome,
-                 state=result.state)
+    console.line("summary", json.dumps({"outcome": result.outcome, "state": result.state}),
+                 outcome=result.outcome, state=result.state)
     return 0
 
 

@@ -28,6 +28,8 @@ class Console:
         if self.as_json:
             out = json.dumps({"t": round(time.time(), 3), "unit": self.unit, "kind": kind, "text": text, **fields},
                              default=str, sort_keys=True)
+        elif kind == "summary":
+            out = text  # the last line stays machine-readable as it was (the summary is JSON)
         else:
             out = f"{time.strftime('%H:%M:%S')} {self.unit} {kind:<7} {text}"
         with self._lock:

@@ -134,11 +134,11 @@ def test_parameter_file_written_during_a_crash_is_old_or_new_never_half(tmp_path
         body = json.loads(path.read_text(encoding="utf-8"))  # complete JSON, never torn
         assert body["format"] == "panodock-params/1" and body["unit"] == "air"
         params = body["params"]
-        assert set(params) == {spec.name for spec in AIR_PARAMS}
+        assert set(params) == {"PDA_R_SCAN", "PDA_PAD_ID"}  # only what was set is saved
         assert 3.0 <= params["PDA_R_SCAN"] <= 7.9 and 1 <= params["PDA_PAD_ID"] <= 200
         seen.add((params["PDA_R_SCAN"], params["PDA_PAD_ID"]))
         store, report = ParamStore.open(AIR_PARAMS, path)
-        assert report.problems == () and report.loaded == len(AIR_PARAMS)
+        assert report.problems == () and report.loaded == 2
     assert len(seen) >= 2  # the kills landed at different points of the save loop
 
 

@@ -41,15 +41,18 @@ def test_yolo_detector_runs_through_the_pipeline_protocol(tmp_path):
         build_yolo_detector(weights, backend="tflite")
 
 
-def test_ground_without_detector_runs_and_says_why(tmp_path):
+def test_ground_without_detector_refuses_unless_asked_then_runs_and_says_why(tmp_path):
     folder = tmp_path / "frames"
     folder.mkdir()
     for k in range(5):
         cv2.imwrite(str(folder / f"{k:03d}.png"), np.zeros((120, 160, 3), np.uint8))
+    refused = _ground("--source", str(folder), "--link", "none", "--params", str(tmp_path / "p.json"), "--no-realtime")
+    assert refused.returncode == 2 and refused.stderr.strip().splitlines() == [
+        "panodock ground: error: detector: none configured; fix it, or run with --allow-degraded"]
     out = _ground("--source", str(folder), "--link", "none", "--params", str(tmp_path / "p.json"),
-                  "--no-realtime")
+                  "--no-realtime", "--allow-degraded")
     assert out.returncode == 0, out.stderr
-    assert "detector: none configured" in out.stderr
+    assert "DEGRADED: detector: none configured" in out.stdout
     stats = json.loads(out.stdout.strip().splitlines()[-1])
     assert stats["captured"] == 5 and stats["processed"] + stats["replaced"] == 5
 
