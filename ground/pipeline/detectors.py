@@ -149,7 +149,10 @@ def build_yolo_detector(weights: str | Path, *, backend: str = "onnx", input_siz
     """A YOLOv7 detector from a weights file (``.pt``/``.safetensors``/``.npz``) or an ONNX file.
 
     ``backend="onnx"`` with a weights file exports it to a temporary ONNX file first;
-    ``"tensorrt"`` builds an engine from the ONNX file. Raises :class:`DetectorUnavailable`.
+    ``"tensorrt"`` builds an engine from the ONNX file. An int8 ONNX file (``*_int8.onnx``) loads like
+    the fp32 one, but only beside its calibration record whose SHA-256 is the file's; a file with a
+    fixed input size other than ``input_size`` (``PDG_INPUT_SIZE``) is refused too. Raises
+    :class:`DetectorUnavailable` with the reason.
     """
     if backend not in BACKENDS:
         raise DetectorUnavailable(f"unknown backend {backend!r}; expected one of {BACKENDS}")
@@ -165,6 +168,11 @@ def build_yolo_detector(weights: str | Path, *, backend: str = "onnx", input_siz
             if backend == "torch":
                 raise DetectorUnavailable("an .onnx file runs on the onnx or tensorrt backend, not torch")
             runtime = bk.TensorRTBackend(path) if backend == "tensorrt" else bk.OnnxBackend(path, threads=threads)
+            fixed = runtime.input_hw
+            if fixed is not None and fixed != (input_size, input_size):
+                raise DetectorUnavailable(
+                    f"{path.name} takes {fixed[1]}x{fixed[0]} input but PDG_INPUT_SIZE is {input_size}: "
+                    f"set PDG_INPUT_SIZE={fixed[0]} or use a model exported at {input_size}")
         elif path.suffix in WEIGHT_SUFFIXES:
             from ground.detector.model.convert import load_weights
 

@@ -92,7 +92,7 @@ class OnnxBackend:
     name = "onnx"
 
     def __init__(self, path: str | Path, *, providers: Sequence[str] | None = None,
-                 threads: int | None = None) -> None:
+                 threads: int | None = None, spinning: bool | None = None) -> None:
         try:
             import onnxruntime as ort
         except ImportError as exc:
@@ -100,11 +100,22 @@ class OnnxBackend:
         p = Path(path)
         if not p.is_file():
             raise FileNotFoundError(f"{p}: no such ONNX file")
+        from ground.detector.inference.quantize import check_quantized
+
+        # An int8 model runs only with the calibration record that names it (QuantizedModelError).
+        self.calibration = check_quantized(p)
         opts = ort.SessionOptions()
         opts.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
+        # Sequential execution, memory arena and pattern on, ORT_ENABLE_ALL (its NCHWc layout
+        # transformer makes the convolutions fast): each measured better than the alternative
+        # (docs/detector.md). spinning=False lets idle worker threads sleep (better when the CPU is
+        # shared with other work); None keeps ONNX Runtime's default (spin).
+        opts.execution_mode = ort.ExecutionMode.ORT_SEQUENTIAL
         if threads:
             opts.intra_op_num_threads = threads
             opts.inter_op_num_threads = 1
+        if spinning is not None:
+            opts.add_session_config_entry("session.intra_op.allow_spinning", "1" if spinning else "0")
         available = ort.get_available_providers()
         wanted = list(providers) if providers else ["CPUExecutionProvider"]
         missing = [pr for pr in wanted if pr not in available]
@@ -116,6 +127,13 @@ class OnnxBackend:
         shape = inp.shape
         self._hw = (int(shape[2]), int(shape[3])) if all(isinstance(s, int) for s in shape[2:4]) else None
         self._batch = int(shape[0]) if isinstance(shape[0], int) else None
+        out = self.session.get_outputs()[0]
+        self._binding = None
+        if all(isinstance(d, int) for d in out.shape) and wanted == ["CPUExecutionProvider"]:
+            # Fixed output shape on CPU: bind a preallocated output buffer (no allocation per call).
+            self._out = np.empty(tuple(out.shape), dtype=np.float32)
+            self._binding = self.session.io_binding()
+            self._binding.bind_output(out.name, "cpu", 0, np.float32, self._out.shape, self._out.ctypes.data)
 
     @property
     def input_hw(self) -> tuple[int, int] | None:
@@ -124,8 +142,11 @@ class OnnxBackend:
     def run(self, batch: NDArray[np.float32]) -> NDArray[np.float32]:
         batch = np.ascontiguousarray(batch, dtype=np.float32)
         if self._batch is not None and batch.shape[0] != self._batch:
-            return np.concatenate([self.session.run(None, {self.input_name: batch[i:i + 1]})[0]
-                                   for i in range(batch.shape[0])])
+            return np.concatenate([self.run(batch[i:i + 1]) for i in range(batch.shape[0])])
+        if self._binding is not None:
+            self._binding.bind_cpu_input(self.input_name, batch)
+            self.session.run_with_iobinding(self._binding)
+            return self._out.copy()
         return self.session.run(None, {self.input_name: batch})[0]
 
 
