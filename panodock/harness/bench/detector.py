@@ -5,11 +5,18 @@ and ONNX Runtime (the exported file), same thread count, plus CUDA (fp16) when a
 The network's multiply-accumulates are counted from its convolutions; achieved GFLOP/s divided
 by this machine's float32 matrix-multiply GFLOP/s (measured in the same run, same threads) is
 ``gflops_ratio`` (best backend, lower of the two sizes).
+
+With the shipped int8 file present, the shipped fp32 and int8 ONNX files also run interleaved
+(``fps.onnx_shipped_fp32_*``, ``fps.onnx_int8_*``; the 640 int8 model is quantized in the run from
+the shipped weights, skipped with ``--quick``): ``int8_speedup`` is int8 / fp32 at 320, and
+``int8_ap_drop`` (fp32 minus int8 AP, all and near AP50) is read from the eval JSONs committed
+beside the weights rather than re-evaluated.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import statistics
 import tempfile
 import time
@@ -101,6 +108,84 @@ def bench_model(name: str, *, threads: int, quick: bool, seed: int) -> dict[str,
     return out
 
 
+WEIGHTS = Path(__file__).resolve().parents[3] / "ground" / "detector" / "weights"
+FP32_320 = WEIGHTS / "yolov7_tiny_synth_320.onnx"
+INT8_320 = WEIGHTS / "yolov7_tiny_synth_320_int8.onnx"
+
+
+def _interleaved(fns: dict[str, Any], *, rounds: int, per_round: int = 2) -> dict[str, float]:
+    """Median seconds per call of each function, the functions taking turns (one warm-up each)."""
+    for fn in fns.values():
+        fn()
+    times: dict[str, list[float]] = {k: [] for k in fns}
+    for _ in range(rounds):
+        for k, fn in fns.items():
+            t0 = time.perf_counter()
+            for _ in range(per_round):
+                fn()
+            times[k].append((time.perf_counter() - t0) / per_round)
+    return {k: statistics.median(v) for k, v in times.items()}
+
+
+def _int8_640(tmp: Path) -> Path:
+    """The shipped weights exported at 640 and quantized like the 320 file (calibration ranges from
+    16 frames of the same calibration command: enough for timing, not an accuracy claim)."""
+    from ground.detector.inference.export import export_onnx
+    from ground.detector.inference.quantize import calibration_images, quantize_detector
+    from ground.detector.inference.quantize_cli import calibration_command, render_calibration_set
+    from ground.detector.model.convert import load_weights
+
+    record = json.loads((INT8_320.with_name(INT8_320.stem + ".calibration.json")).read_text())
+    fp32 = export_onnx(load_weights(WEIGHTS / "yolov7_tiny_synth.pth"), tmp / "fp32_640.onnx", image_size=640)
+    data = render_calibration_set(tmp / "calib")
+    quantize_detector(fp32, tmp / "int8_640.onnx", images=calibration_images(data, "train", 16),
+                      method=record["method"], data_command=calibration_command(), seed=record["seed"],
+                      percentile=record.get("percentile") or 99.999)
+    return tmp / "int8_640.onnx"
+
+
+def bench_int8(*, threads: int, quick: bool, seed: int) -> dict[str, Any]:
+    """fp32 and int8 ONNX Runtime fps of the shipped network, interleaved, at 320 and 640."""
+    from ground.detector.inference.backends import OnnxBackend
+
+    rng = np.random.default_rng(seed)
+    rounds = 6 if quick else 20
+    out: dict[str, Any] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        from ground.detector.inference.export import export_onnx
+        from ground.detector.model.convert import load_weights
+
+        pairs = {320: (FP32_320, INT8_320)}
+        if not quick:
+            fp32_640 = export_onnx(load_weights(WEIGHTS / "yolov7_tiny_synth.pth"), Path(tmp) / "f640.onnx",
+                                   image_size=640)
+            pairs[640] = (fp32_640, _int8_640(Path(tmp)))
+        for size, (fp32, int8) in pairs.items():
+            x = rng.random((1, 3, size, size), dtype=np.float32)
+            a, b = OnnxBackend(fp32, threads=threads), OnnxBackend(int8, threads=threads)
+            sec = _interleaved({"fp32": lambda a=a: a.run(x), "int8": lambda b=b: b.run(x)},
+                               rounds=rounds if size == 320 else max(3, rounds // 3))
+            out[f"onnx_shipped_fp32_{size}"] = 1.0 / sec["fp32"]
+            out[f"onnx_int8_{size}"] = 1.0 / sec["int8"]
+    return out
+
+
+def int8_ap_drop() -> dict[str, Any]:
+    """fp32 minus int8 AP from the eval JSONs committed beside the weights (not re-evaluated)."""
+    fp = json.loads((WEIGHTS / "yolov7_tiny_synth.eval_320.json").read_text())
+    q = json.loads((WEIGHTS / "yolov7_tiny_synth_320_int8.eval_320.json").read_text())
+    drop: dict[str, Any] = {"source": "cached eval JSONs: weights/yolov7_tiny_synth.eval_320.json and "
+                                      "weights/yolov7_tiny_synth_320_int8.eval_320.json (held-out test split)"}
+    for a, b in zip(fp["sets"], q["sets"]):
+        d = {"all": round(a["all"]["ap"] - b["all"]["ap"], 4),
+             "near_50": round(a["near"]["ap50"] - b["near"]["ap50"], 4)}
+        if a["name"] == "unaugmented":
+            drop.update(d)
+        else:
+            drop[a["name"]] = d
+    return drop
+
+
 def run(args: argparse.Namespace) -> dict[str, Any]:
     """The benchmark (``args``: ``quick``, ``seed``; optional ``threads``, default 2)."""
     threads = int(getattr(args, "threads", 2) or 2)
@@ -127,6 +212,11 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
                                         for k, v in d["fps"].items()}}
                    for m, d in detail.items()},
     }
+    if INT8_320.is_file():
+        q = bench_int8(threads=threads, quick=quick, seed=seed)
+        result["fps"].update({k: round(v, 2) for k, v in q.items()})
+        result["int8_speedup"] = round(q["onnx_int8_320"] / q["onnx_shipped_fp32_320"], 3)
+        result["int8_ap_drop"] = int8_ap_drop()
     if "cuda_fp16_320" in tiny["fps"]:
         result["fps_cuda"] = {k: round(v, 1) for k, v in tiny["fps"].items() if k.startswith("cuda")}
     return result
