@@ -16,8 +16,10 @@ beside the weights rather than re-evaluated.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import statistics
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -159,7 +161,8 @@ def bench_int8(*, threads: int, quick: bool, seed: int) -> dict[str, Any]:
         if not quick:
             fp32_640 = export_onnx(load_weights(WEIGHTS / "yolov7_tiny_synth.pth"), Path(tmp) / "f640.onnx",
                                    image_size=640)
-            pairs[640] = (fp32_640, _int8_640(Path(tmp)))
+            with contextlib.redirect_stdout(sys.stderr):  # the renderer and quantizer talk; --json owns stdout
+                pairs[640] = (fp32_640, _int8_640(Path(tmp)))
         for size, (fp32, int8) in pairs.items():
             x = rng.random((1, 3, size, size), dtype=np.float32)
             a, b = OnnxBackend(fp32, threads=threads), OnnxBackend(int8, threads=threads)
