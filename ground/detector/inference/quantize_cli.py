@@ -28,11 +28,14 @@ def calibration_command() -> str:
 
 
 def render_calibration_set(out: Path) -> Path:
-    from panodock.harness.cli import main as panodock_main
+    """Render the calibration set into ``out`` (what ``panodock synth`` with ``CALIB_ARGS`` writes)."""
+    from ground.synth.generate import SynthConfig, generate
+    from panodock.fisheye import DEFAULT_FOV_DEG
 
-    code = panodock_main(["synth", "--out", str(out), *CALIB_ARGS, "--quiet", "--force"])
-    if code:
-        raise SystemExit(f"panodock synth failed ({code})")
+    config = SynthConfig(frames=200, seed=CALIB_SEED, recordings=10, test_recordings=1, val_recordings=0,
+                         scene=None, people=(1, 4), size=(416, 416), fps=2.0, fov_deg=DEFAULT_FOV_DEG,
+                         model="equidistant", distractors=True, min_visibility=0.2)
+    generate(config, out)
     return out
 
 
