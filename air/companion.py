@@ -13,15 +13,15 @@ import math
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from air import landing_optimizer  # noqa: F401  (SciPy loads at start-up, not at the first solve in flight)
 from air.mission_config import MissionConfig
-from air.mission_types import Decision
+from air.mission_types import CommandKind, Decision
 from air.pad_feed import PadFeed
 from air.parameters import AIR_PARAMS
 from air.preflight import PX4_PARAMS, configuration_problems
-from air.px4_protocol import FINAL_OUTCOMES, HOLD_COMMAND, mission_state_code
+from air.px4_protocol import FINAL_OUTCOMES, HOLD_COMMAND, MAV_COMMANDS, mission_state_code
 from air.shell import MissionShell
 from air.vehicle import Px4Vehicle, SetpointStreamer
 from panodock.clock import Clock, RealClock
@@ -33,6 +33,8 @@ from panodock.params.protocol import ParamProtocol
 from panodock.px4 import AIRBORNE_LANDED_STATES, LANDED_STATE_ON_GROUND, MAIN_OFFBOARD
 
 TICK_HZ = 20.0
+DISARM_COMMAND = MAV_COMMANDS[CommandKind.DISARM]
+LAND_COMMAND = MAV_COMMANDS[CommandKind.LAND_HERE]
 LANDING_STATE_PERIOD_S = 0.5
 
 
@@ -71,6 +73,7 @@ class Companion:
         self._last_landing_state = -math.inf
         self._last_state: str | None = None
         self._started = self.clock.now()
+        self.px4_params: dict[str, float | int] = {}
 
     # -- start-up ---------------------------------------------------------------------------
     def start_links(self) -> None:
@@ -83,7 +86,7 @@ class Companion:
         if not self.vehicle.wait_connected(connect_timeout_s):
             return [f"no PX4 heartbeat on {self.fcu_link.url} within {connect_timeout_s:g} s"]
         self.vehicle.request_streams()
-        px4 = self.vehicle.read_params(PX4_PARAMS)
+        px4 = self.px4_params = self.vehicle.read_params(PX4_PARAMS)
         self.log.write({"t": self.clock.now(), "event": "px4_params", "values": px4})
         return configuration_problems(self.values, px4)
 
@@ -99,6 +102,9 @@ class Companion:
 
     def _make_mission(self, pad_position):
         config = MissionConfig.from_params(self.values, pad_position=pad_position, waypoints=self.waypoints)
+        vz_max = self.px4_params.get("LNDMC_Z_VEL_MAX")
+        if vz_max is not None and math.isfinite(float(vz_max)) and float(vz_max) > 0:
+            config = replace(config, land_detector_vz_max=float(vz_max))
         if self._mission_factory is not None:
             return self._mission_factory(config)
         from air.mission import Mission
@@ -170,12 +176,20 @@ class Companion:
         self._stop.set()
 
     def shutdown(self) -> None:
-        """Leave the vehicle in a safe state: Hold if we are flying it in OFFBOARD; then stop."""
+        """Leave the vehicle in a safe state, then stop. Flying it in OFFBOARD: Hold in the air; on the
+        ground never Hold (PX4 lifts off again): DISARM once PX4 reports it on the ground, PX4's land
+        mode while in ground contact it has not recognised yet (it detects the landing and disarms)."""
         snap = self.vehicle.snapshot()
         ours = self.mission is not None and self.mission.outcome not in FINAL_OUTCOMES
-        if ours and snap.armed and snap.main_mode == MAIN_OFFBOARD and snap.landed_state != LANDED_STATE_ON_GROUND:
-            self.vehicle.submit_command(*HOLD_COMMAND)
-            self.log.write({"t": self.clock.now(), "event": "shutdown", "action": "AUTO.LOITER requested"})
+        if ours and snap.armed and snap.main_mode == MAIN_OFFBOARD:
+            if snap.landed_state == LANDED_STATE_ON_GROUND:
+                command, action = DISARM_COMMAND, "DISARM requested (on the ground)"
+            elif getattr(self.mission, "on_ground", False):
+                command, action = LAND_COMMAND, "AUTO.LAND requested (in ground contact, not yet detected)"
+            else:
+                command, action = HOLD_COMMAND, "AUTO.LOITER requested"
+            self.vehicle.submit_command(*command)
+            self.log.write({"t": self.clock.now(), "event": "shutdown", "action": action})
         self.streamer.stop()
         self.feed.stop()
         self.vehicle.stop()

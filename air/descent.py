@@ -1,18 +1,24 @@
-"""The final descent (pure): an offboard ramp to below the ground, or PX4's own land mode; then the
-touchdown and the disarm.
+"""The final descent (pure): an offboard descent commanded by velocity, or PX4's own land mode; then
+the touchdown and the disarm.
 
-* The offboard descent ramps D from where the vehicle is down at ``descent_speed`` to
-  ``below_ground_m`` under the pad's ground level (flat ground is assumed for emergency spots), so
-  that PX4's land detector fires. After a PX4 link loss the ramp restarts from where the vehicle
-  is (it does not jump ahead by the time lost).
+* The offboard descent holds north/east on the target by position and commands D by velocity
+  alone: down at ``landing_speed`` (PDA_DESC_SPEED, at least 1.2 x PX4's LNDMC_Z_VEL_MAX), through
+  the low part, the ground contact and after the touchdown until PX4 disarms. PX4's land detector
+  recognises a landing only under such a commanded descent (a position setpoint at or below the
+  ground leaves it "in air" for ever at idle thrust), and no position setpoint below the ground is
+  ever sent: a setpoint held on a PX4 link loss stops at the ramp's depth, never under the pad's
+  ground level (flat ground is assumed for emergency spots). After a link loss the ramp restarts
+  from where the vehicle is (it does not jump ahead by the time lost).
 * A PX4 landing (LAND_HERE at the current position) streams the position it started from until PX4
   accepts the command, when asked to (a landing from an offboard hold), then nothing.
 * Touchdown is PX4's landed state "on ground": from then on DISARM is asked (PX4 also disarms by
-  itself), and the descent setpoint stays below the ground.
+  itself after COM_DISARM_LAND), and the descent stays commanded down until disarmed.
 * Ground contact before PX4's land detector says so (:meth:`Descent.in_ground_contact`): low,
   commanded down for a while (``CONTACT_AFTER_S`` on the ramp's clock), and no longer moving down
   (the ground stops it). The speed carries it: PX4's height estimate wanders by tens of
-  centimetres, so height alone would commit in the air.
+  centimetres, so height alone would commit in the air. "Low" is the height estimate under
+  ``CONTACT_HEIGHT_M``, or commanded down long enough to have covered the height the ramp began at
+  (the estimate's height error reaches most of a metre).
 """
 
 from __future__ import annotations
@@ -45,6 +51,12 @@ class Descent:
         self._ramp = Dwell(CONTACT_AFTER_S)  # the ramp's clock; also "commanded down for a while"
         self._ramp_from_d = 0.0
         self._touchdown_at: float | None = None
+        self._contact = False
+
+    @property
+    def on_ground(self) -> bool:
+        """Whether this descent has touched down, or was in ground contact at the last check."""
+        return self._touchdown_at is not None or self._contact
 
     @property
     def target(self) -> Point2 | None:
@@ -69,6 +81,7 @@ class Descent:
         self._ramp.start(self._log.t)
         self._ramp_from_d = vehicle.position[2]
         self._touchdown_at = None
+        self._contact = False
 
     def start_px4(self, vehicle: VehicleSnapshot, *, stream_until_accepted: bool) -> None:
         assert vehicle.position is not None
@@ -77,6 +90,7 @@ class Descent:
         self._px4_streams = stream_until_accepted
         self._stream_point = vehicle.position
         self._touchdown_at = None
+        self._contact = False
 
     def restart_ramp(self, vehicle: VehicleSnapshot) -> None:
         """The ramp goes on from where the vehicle is now (after a PX4 link loss)."""
@@ -119,10 +133,15 @@ class Descent:
     def in_ground_contact(self, vehicle: VehicleSnapshot) -> bool:
         """On the ground in all but name (see the module docstring)."""
         assert vehicle.position is not None
-        if not self._ramp.enough(self._ramp.elapsed(self._log.t)):
+        ramp_s = self._ramp.elapsed(self._log.t)
+        if not self._ramp.enough(ramp_s):
             return False
-        low = self._geometry.require_centre()[2] - vehicle.position[2] < CONTACT_HEIGHT_M
-        return low and vehicle.velocity is not None and vehicle.velocity[2] < CONTACT_SPEED_MPS
+        assert ramp_s is not None
+        ground_d = self._geometry.require_centre()[2]
+        low = (ground_d - vehicle.position[2] < CONTACT_HEIGHT_M
+               or self._ramp_from_d + self._config.landing_speed * ramp_s >= ground_d)
+        self._contact = low and vehicle.velocity is not None and vehicle.velocity[2] < CONTACT_SPEED_MPS
+        return self._contact
 
     def aim(self) -> Setpoint | None:
         """The descent's setpoint now."""
@@ -133,11 +152,8 @@ class Descent:
             if self._px4_streams and not accepted and self._touchdown_at is None:
                 return Setpoint(self._stream_point)
             return None
-        floor = self._geometry.floor_d()
-        ramp_s = self._ramp.elapsed(self._log.t)
-        if self._touchdown_at is not None or ramp_s is None:
-            return Setpoint((north, east, floor))
-        depth = self._ramp_from_d + self._config.descent_speed * ramp_s
-        if depth >= floor:
-            return Setpoint((north, east, floor))
-        return Setpoint((north, east, depth), velocity=(0.0, 0.0, self._config.descent_speed))
+        ground_d = self._geometry.require_centre()[2]
+        ramp_s = self._ramp.elapsed(self._log.t) or 0.0
+        speed = self._config.landing_speed
+        depth = min(ground_d, self._ramp_from_d + speed * ramp_s)  # only a held setpoint uses it
+        return Setpoint((north, east, depth), velocity=(0.0, 0.0, speed), down_by_velocity=True)

@@ -8,8 +8,9 @@ PRELANDING
     zone clear (known feed) for ``clear_dwell_s`` in this state: LANDING on the pad.
 RETREAT / HOVER
     Fly to Xc + ``retreat_offset`` at ``retreat_alt`` (after a vertical climb to ``prelanding_alt``
-    when coming out of a descent); HOVER on arrival. The hover timer starts on entering RETREAT,
-    i.e. when the danger was seen. Zone clear for ``clear_dwell_s``: PRELANDING. Someone in the zone
+    when coming out of a descent); HOVER on arrival. The hover timer counts the time hovering at
+    the retreat point, as the paper's danger counter does (it counts detections while the vehicle
+    hovers and waits there): it starts on arrival (HOVER), not while flying there. Zone clear for ``clear_dwell_s``: PRELANDING. Someone in the zone
     (known feed) and the timer past ``hover_timeout_s`` or the battery low: EMERGENCY_LANDING. An
     unknown feed keeps it hovering (the timer runs; the emergency waits for a known feed).
 EMERGENCY_LANDING
@@ -103,10 +104,11 @@ class LandingZone:
 
     @property
     def hover_time(self) -> float | None:
-        """Seconds hovered with someone in the zone in this approach (all retreats), or None."""
+        """Seconds hovered at the retreat point in this approach (all retreats), or None."""
         if not self._log.started or self._log.state not in (State.RETREAT, State.HOVER):
             return None
-        return self._hover.elapsed(self._log.t)
+        elapsed = self._hover.elapsed(self._log.t)
+        return self._hover.banked if elapsed is None else elapsed
 
     def is_holding(self) -> bool:
         """Whether the state waits with no decision it can take (see "Holding outcome")."""
@@ -156,7 +158,7 @@ class LandingZone:
     def _enter_retreat(self, vehicle: VehicleSnapshot, reason: str, cause: str, data: dict[str, Any],
                        *, climb: bool = False) -> None:
         self._log.go(State.RETREAT, reason, cause, {**data, "retreat_point": r3p(self._geometry.retreat_point())})
-        self._hover.start(self._log.t)
+        self._hover.stop()  # the hover timer starts at the retreat point (HOVER); banked time is kept
         if climb:
             assert vehicle.position is not None
             self._climb_leg = (vehicle.position[0], vehicle.position[1], self._geometry.prelanding_d())
@@ -211,13 +213,16 @@ class LandingZone:
     def _logic_hover(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
         cfg, t = self._config, self._log.t
         self._climbed(vehicle)
-        hovered = self._hover.elapsed(t)
-        assert hovered is not None
         if (self._log.state is State.RETREAT and self._climb_leg is None
                 and self._geometry.reached(vehicle, self._geometry.retreat_point())):
-            self._log.go(State.HOVER, f"at the retreat point: hovering ({hovered:.2f} s since the danger was seen)",
-                         "retreat_reached", {"timer_s": r3(hovered), "position": r3p(vehicle.position)})
+            self._hover.start(t)
+            self._log.go(State.HOVER, f"at the retreat point: hovering ({self._hover.banked:.2f} s hovered before "
+                         "in this approach)", "retreat_reached",
+                         {"timer_s": r3(self._hover.banked), "position": r3p(vehicle.position)})
             return
+        hovered = self._hover.elapsed(t)
+        if hovered is None:  # flying to the retreat point: only earlier hovers count
+            hovered = self._hover.banked
         if feed.known != self._hover_feed_known:
             self._hover_feed_known = feed.known
             self._log.note("pad feed known again" if feed.known else f"pad feed unknown ({feed.reason}): keep "
@@ -324,7 +329,7 @@ class LandingZone:
                                   "spot_unsafe", {"spot": r3p(target), "distance_m": r3(danger[0][0])}, climb=True)
             return
         assert vehicle.position is not None
-        to_touchdown_s = max(0.0, self._geometry.require_centre()[2] - vehicle.position[2]) / self._config.descent_speed
+        to_touchdown_s = max(0.0, self._geometry.require_centre()[2] - vehicle.position[2]) / self._config.landing_speed
         for person in feed.persons:
             velocity = self._motion.velocity(person.track_id)
             if velocity is None:

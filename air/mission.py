@@ -78,8 +78,13 @@ class Mission:
 
     @property
     def hover_time(self) -> float | None:
-        """Seconds hovered with someone in the zone in this approach (all retreats), or None."""
+        """Seconds hovered at the retreat point in this approach (all retreats), or None."""
         return self._zone.hover_time
+
+    @property
+    def on_ground(self) -> bool:
+        """Whether the final descent has touched down or is in ground contact (never Hold then)."""
+        return self._flight.descent.on_ground
 
     def command_result(self, kind: CommandKind, accepted: bool, t: float, detail: str = "") -> None:
         """Report a COMMAND_ACK (or a timeout as ``accepted=False``); it counts at the next step."""

@@ -32,6 +32,7 @@ PARAM_FIELDS: Mapping[str, str] = {
     "PDA_PRELAND_ALT": "prelanding_alt",
     "PDA_RETREAT_ALT": "retreat_alt",
     "PDA_WP_RADIUS": "waypoint_radius",
+    "PDA_WP_VRAD": "waypoint_vradius",
     "PDA_BAT_LOW": "battery_low_fraction",
     "PDA_UNK_LOWBAT": "unknown_lowbat_action",
     "PDA_DESC_SPEED": "descent_speed",
@@ -42,6 +43,7 @@ PARAM_FIELDS: Mapping[str, str] = {
 """Parameter name -> the field it sets one to one (``retreat_offset`` is PDA_RETREAT_N, PDA_RETREAT_E)."""
 
 RETREAT_OFFSET_PARAMS = ("PDA_RETREAT_N", "PDA_RETREAT_E")
+LAND_DETECTOR_FACTOR = 1.2  # PX4 detects a landing under a commanded descent of >= ~1.1 x LNDMC_Z_VEL_MAX
 _INTEGER_PARAMS = frozenset({"PDA_UNK_LOWBAT", "PDA_OFFB_RETRY"})
 _PARAM_NAME = re.compile(r"PDA_[A-Z0-9_]+")
 
@@ -56,8 +58,9 @@ class MissionConfig:
     ``danger_margin``: extra metres kept from perceived people when choosing a spot (perception
     noise); the descent re-plans when someone comes within ``r_danger`` + half of it.
     Set by no parameter: ``stream_warmup_s``, how long setpoints stream before OFFBOARD is asked;
-    ``below_ground_m``, how far below the ground the final descent setpoint goes, so PX4's land
-    detector fires; ``replan_interval_s``, the least time between two landing-spot solves;
+    ``land_detector_vz_max``, PX4's LNDMC_Z_VEL_MAX (read at preflight; PX4's default otherwise):
+    the final descent is commanded at least 1.2 times as fast (:attr:`landing_speed`), or PX4's
+    land detector never recognises the landing; ``replan_interval_s``, the least time between two landing-spot solves;
     ``danger_threshold``, the paper variant's danger-message count (300 = 15 s at 20 Hz).
     """
 
@@ -73,6 +76,7 @@ class MissionConfig:
     retreat_alt: float
     retreat_offset: tuple[float, float]
     waypoint_radius: float
+    waypoint_vradius: float
     battery_low_fraction: float
     unknown_lowbat_action: int
     descent_speed: float
@@ -82,7 +86,7 @@ class MissionConfig:
     pad_position: Point3 | None
     waypoints: tuple[Point3, ...] = ()
     stream_warmup_s: float = 1.2
-    below_ground_m: float = 0.5
+    land_detector_vz_max: float = 0.25
     replan_interval_s: float = 1.0
     danger_threshold: int = 300
 
@@ -97,6 +101,11 @@ class MissionConfig:
         kwargs["retreat_offset"] = tuple(values[name] for name in RETREAT_OFFSET_PARAMS)
         return cls(**kwargs, pad_position=pad_position, waypoints=waypoints)
 
+    @property
+    def landing_speed(self) -> float:
+        """The final descent's downward speed: PDA_DESC_SPEED, but at least 1.2 x LNDMC_Z_VEL_MAX."""
+        return max(self.descent_speed, LAND_DETECTOR_FACTOR * self.land_detector_vz_max)
+
     def parameter_values(self) -> dict[str, float | int]:
         """The parameter values this configuration holds (the inverse of :meth:`from_params`)."""
         values = {name: getattr(self, field) for name, field in PARAM_FIELDS.items()}
@@ -105,8 +114,8 @@ class MissionConfig:
 
     def __post_init__(self) -> None:
         for name in ("r_scan", "r_search", "hover_timeout_s", "takeoff_alt", "prelanding_alt", "retreat_alt",
-                     "waypoint_radius", "descent_speed", "offboard_backoff_s", "command_timeout_s",
-                     "below_ground_m", "replan_interval_s"):
+                     "waypoint_radius", "waypoint_vradius", "descent_speed", "offboard_backoff_s", "command_timeout_s",
+                     "land_detector_vz_max", "replan_interval_s"):
             set_field(self, name, positive(getattr(self, name), f"MissionConfig.{name}"))
         for name in ("r_danger", "danger_margin", "alpha", "clear_dwell_s", "stream_warmup_s"):
             set_field(self, name, non_negative(getattr(self, name), f"MissionConfig.{name}"))

@@ -116,17 +116,25 @@ class FeedSnapshot:
 
 @dataclass(frozen=True)
 class Setpoint:
-    """What the streamer sends (SET_POSITION_TARGET_LOCAL_NED, frame 1): local NED, m and m/s."""
+    """What the streamer sends (SET_POSITION_TARGET_LOCAL_NED, frame 1): local NED, m and m/s.
+
+    ``down_by_velocity``: north and east are held by position, D by ``velocity[2]`` alone (the
+    position's D and the N/E velocity are not sent): PX4's land detector recognises a landing only
+    under a commanded descent. The position's D is where a held setpoint (PX4 link loss) stops.
+    """
 
     position: tuple[float, float, float] | None
     velocity: tuple[float, float, float] | None = None
     yaw: float | None = None
+    down_by_velocity: bool = False
 
     def __post_init__(self) -> None:
         _set(self, "position", _optional_vector(self.position, 3, "Setpoint.position"))
         _set(self, "velocity", _optional_vector(self.velocity, 3, "Setpoint.velocity"))
         if self.position is None and self.velocity is None:
             raise ValueError("Setpoint needs a position, a velocity or both")
+        if self.down_by_velocity and (self.position is None or self.velocity is None):
+            raise ValueError("Setpoint.down_by_velocity needs a position (north, east) and a velocity (down)")
         if self.yaw is not None:
             _set(self, "yaw", _finite(self.yaw, "Setpoint.yaw"))
 

@@ -18,11 +18,6 @@ def horizontal_distance(a: tuple[float, ...], b: tuple[float, ...]) -> float:
     return math.hypot(a[0] - b[0], a[1] - b[1])
 
 
-def distance3(a: tuple[float, ...], b: tuple[float, ...]) -> float:
-    """3-D distance between two NED points (metres)."""
-    return math.sqrt((a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2 + (a[2] - b[2]) ** 2)
-
-
 def nearest_first(persons: tuple[Person, ...], point: tuple[float, ...]) -> list[tuple[float, Person]]:
     """(horizontal distance to ``point``, person), nearest first."""
     return sorted(((horizontal_distance((p.north, p.east), point), p) for p in persons), key=lambda x: x[0])
@@ -69,10 +64,6 @@ class PadGeometry:
         """D of the pre-landing height."""
         return self.require_centre()[2] - self._config.prelanding_alt
 
-    def floor_d(self) -> float:
-        """D of the final descent's end, below the pad's ground level."""
-        return self.require_centre()[2] + self._config.below_ground_m
-
     def kept_altitude(self, vehicle: VehicleSnapshot) -> Point3:
         """Where the vehicle is, but never lower than the pre-landing height."""
         assert vehicle.position is not None
@@ -80,6 +71,8 @@ class PadGeometry:
         return (north, east, min(down, self.prelanding_d()))
 
     def reached(self, vehicle: VehicleSnapshot, point: tuple[float, ...]) -> bool:
-        """Whether the vehicle is within ``waypoint_radius`` of ``point``."""
+        """Whether the vehicle is within ``waypoint_radius`` of ``point`` horizontally and within
+        ``waypoint_vradius`` vertically (PX4's hover wanders differently in the two)."""
         assert vehicle.position is not None
-        return distance3(vehicle.position, point) <= self._config.waypoint_radius
+        return (horizontal_distance(vehicle.position, point) <= self._config.waypoint_radius
+                and abs(vehicle.position[2] - point[2]) <= self._config.waypoint_vradius)

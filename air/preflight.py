@@ -8,7 +8,7 @@ from air.parameters import cross_parameter_problems
 
 # The PX4 parameters the air unit depends on, and what it assumes when PX4 does not answer.
 PX4_PARAMS = ("COM_OF_LOSS_T", "COM_OBL_RC_ACT", "MPC_LAND_SPEED", "MIS_TAKEOFF_ALT",
-              "BAT_LOW_THR", "BAT_CRIT_THR", "COM_DISARM_LAND")
+              "BAT_LOW_THR", "BAT_CRIT_THR", "COM_DISARM_LAND", "LNDMC_Z_VEL_MAX")
 
 
 def configuration_problems(air: Mapping[str, float | int], px4: Mapping[str, float | int]) -> list[str]:

@@ -29,6 +29,7 @@ PX4_STREAMS_HZ = {
 # SET_POSITION_TARGET_LOCAL_NED type_mask bits that say "ignore"
 _IGNORE_POS, _IGNORE_VEL, _IGNORE_ACC = 0x7, 0x38, 0x1C0
 _IGNORE_YAW, _IGNORE_YAW_RATE = 0x400, 0x800
+_IGNORE_Z, _IGNORE_VX_VY, _FORCE = 0x4, 0x18, 0x200
 
 
 
@@ -48,6 +49,8 @@ class _PendingCommand:
 def setpoint_fields(sp: Setpoint) -> tuple[int, tuple[float, float, float], tuple[float, float, float], float]:
     """(type_mask, position, velocity, yaw) of SET_POSITION_TARGET_LOCAL_NED for a setpoint."""
     mask = _IGNORE_ACC | _IGNORE_YAW_RATE
+    if sp.down_by_velocity:  # x, y position + vz (4060 without yaw): the descent PX4 detects as landing
+        mask |= _IGNORE_Z | _IGNORE_VX_VY | _FORCE
     if sp.position is None:
         mask |= _IGNORE_POS
     if sp.velocity is None:

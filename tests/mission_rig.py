@@ -96,12 +96,14 @@ class FakeSolver:
 
 
 def hovering(mission: Mission, person: tuple[float, float] = (1.0, 0.0)) -> Rig:
-    """RETREAT at t=2.25 (timer start), HOVER at t=2.5, the person still there."""
+    """RETREAT at t=2.125, HOVER at t=2.25 (the hover timer starts at the retreat point), the
+    person still there (a step at t=2.5 too)."""
     rig = to_prelanding(mission)
-    rig.step(2.25, people(person))
+    rig.step(2.125, people(person))
     assert mission.state is State.RETREAT
-    rig.step(2.5, people(person), pos=RETREAT_PT)
+    rig.step(2.25, people(person), pos=RETREAT_PT)
     assert mission.state is State.HOVER
+    rig.step(2.5, people(person), pos=RETREAT_PT)
     return rig
 
 
@@ -123,5 +125,8 @@ def landing_on_pad(mission: Mission) -> Rig:
 
 
 def config(**fields: Any) -> MissionConfig:
-    """The configuration of the parameter defaults (pad: the take-off point), with ``fields`` changed."""
-    return dataclasses.replace(MissionConfig.from_params(AIR_PARAMS.defaults(), pad_position=None), **fields)
+    """The configuration of the parameter defaults (pad: the take-off point), with ``fields`` changed;
+    points count as reached within 0.2 m each way (the steps below are laid out for that)."""
+    base = dataclasses.replace(MissionConfig.from_params(AIR_PARAMS.defaults(), pad_position=None),
+                               waypoint_radius=0.2, waypoint_vradius=0.2)
+    return dataclasses.replace(base, **fields)

@@ -1,4 +1,4 @@
-"""The final descent: the ramp below the ground, touchdown and disarm; people watched until touchdown (pad
+"""The final descent: commanded down by velocity (never a position below the ground), touchdown and disarm; people watched until touchdown (pad
 zone, spot radius, people heading for the spot); link loss and ground contact."""
 
 from __future__ import annotations
@@ -23,18 +23,23 @@ from tests.mission_rig import (
 )
 
 
-def test_descent_ramp_ends_below_the_ground_then_disarms() -> None:
+def down(d: float, speed: float = 0.5) -> Setpoint:
+    """The descent's setpoint: north/east held on the pad, commanded down at ``speed``; ``d`` is
+    where a held setpoint would stop (never below the ground, D 0)."""
+    return Setpoint((0.0, 0.0, d), velocity=(0.0, 0.0, speed), down_by_velocity=True)
+
+
+def test_descent_is_commanded_down_by_velocity_until_disarmed() -> None:
     m = Mission(config())
     rig = landing_on_pad(m)
-    v = (0.0, 0.0, 0.5)
-    assert rig.step(4.25, pos=(0.0, 0.0, -0.5)).setpoint == Setpoint((0.0, 0.0, -0.5), velocity=v)
-    assert rig.step(5.25).setpoint == Setpoint((0.0, 0.0, 0.0), velocity=v)
-    assert rig.step(6.25).setpoint == Setpoint((0.0, 0.0, 0.5))
-    assert rig.step(9.0).setpoint == Setpoint((0.0, 0.0, 0.5))
+    assert rig.step(4.25, pos=(0.0, 0.0, -0.5)).setpoint == down(-0.5)
+    assert rig.step(5.25).setpoint == down(0.0)
+    assert rig.step(6.25).setpoint == down(0.0)  # still commanded down: PX4 detects the landing only so
+    assert rig.step(9.0).setpoint == down(0.0)
     d = rig.step(9.5, people((1.0, 0.0)), landed=1, pos=(0.0, 0.0, 0.0))
     assert m.state is State.LANDING and d.commands == (CommandRequest(DISARM, "on the ground after landing "
                                                                               "(attempt 1 of 6)"),)
-    assert d.setpoint == Setpoint((0.0, 0.0, 0.5)) and causes(d) == ["touchdown"]
+    assert d.setpoint == down(0.0) and causes(d) == ["touchdown"]
     m.command_result(DISARM, False, 9.75, "denied")
     rig.step(9.75, mode=3)  # a mode change after our own touchdown is not a takeover
     assert m.state is State.LANDING
@@ -55,6 +60,10 @@ def test_person_during_the_pad_descent_aborts_climbs_then_retreats() -> None:
     assert d.setpoint == Setpoint((0.125, 0.0, -1.0))
     assert rig.step(4.5, people((2.0, 0.0)), pos=(0.125, 0.0, -0.75)).setpoint == Setpoint((0.125, 0.0, -1.0))
     assert rig.step(5.0, people((2.0, 0.0)), pos=(0.125, 0.0, -1.0)).setpoint == Setpoint((1.0, 0.0, -2.5))
+    assert m.hover_time == 0.0  # flying to the retreat point is not hovering
+    rig.step(6.0, people((2.0, 0.0)), pos=(1.0, 0.0, -2.5))
+    assert m.state is State.HOVER
+    rig.step(7.0, people((2.0, 0.0)), pos=(1.0, 0.0, -2.5))
     assert m.hover_time == 1.0
 
 
@@ -128,14 +137,14 @@ def test_px4_link_loss_during_a_descent_stops_it_where_it_had_got_to() -> None:
     m = Mission(config(), solver=FakeSolver(ok(-1.0, 0.0)))
     rig = descending_to_the_spot(m)
     ramp = rig.step(19.0, people((1.0, 0.0)), pos=(-1.0, 0.0, -0.5)).setpoint
-    assert ramp == Setpoint((-1.0, 0.0, -0.5), velocity=(0.0, 0.0, 0.5))
+    assert ramp == Setpoint((-1.0, 0.0, -0.5), velocity=(0.0, 0.0, 0.5), down_by_velocity=True)
     d = rig.step(19.5, people((1.0, 0.0)), connected=False)
     assert causes(d) == ["px4_link_lost"] and d.setpoint == Setpoint((-1.0, 0.0, -0.5))  # no feed-forward
     assert rig.step(20.0, people((1.0, 0.0))).setpoint == Setpoint((-1.0, 0.0, -0.5))
     assert m.state is State.LANDING
     d = rig.step(20.5, people((1.0, 0.0)), connected=True, pos=(-1.0, 0.0, -0.375))
     assert causes(d) == ["px4_link_back"]  # the ramp restarts where the vehicle is, not 1.5 s ahead
-    assert d.setpoint == Setpoint((-1.0, 0.0, -0.375), velocity=(0.0, 0.0, 0.5))
+    assert d.setpoint == Setpoint((-1.0, 0.0, -0.375), velocity=(0.0, 0.0, 0.5), down_by_velocity=True)
 
 
 def test_a_descent_in_ground_contact_is_committed() -> None:

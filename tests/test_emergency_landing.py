@@ -29,11 +29,12 @@ def test_emergency_landing_flies_to_the_spot_and_lands_there() -> None:
     assert rig.step(17.5, people((1.0, 0.0))).setpoint == Setpoint((-1.0, 0.0, -1.0))
     d = rig.step(18.0, people((1.0, 0.0)), pos=(-0.875, 0.0, -1.0))
     assert m.state is State.LANDING and d.events[0].reason == "above the emergency spot (-1.00, 0.00): descending"
-    assert d.setpoint == Setpoint((-1.0, 0.0, -1.0), velocity=(0.0, 0.0, 0.5))
-    assert rig.step(19.0, people((0.0, 0.0))).setpoint == Setpoint((-1.0, 0.0, -0.5), velocity=(0.0, 0.0, 0.5))
+    down = {"velocity": (0.0, 0.0, 0.5), "down_by_velocity": True}
+    assert d.setpoint == Setpoint((-1.0, 0.0, -1.0), **down)
+    assert rig.step(19.0, people((0.0, 0.0))).setpoint == Setpoint((-1.0, 0.0, -0.5), **down)
     assert m.state is State.LANDING  # the pad zone is not the spot's business: only r_danger around the spot
     d = rig.step(20.0, people((0.0, 0.0)), landed=1, pos=(-1.0, 0.0, 0.0))
-    assert kinds(d) == [DISARM] and d.setpoint == Setpoint((-1.0, 0.0, 0.5))
+    assert kinds(d) == [DISARM] and d.setpoint == Setpoint((-1.0, 0.0, 0.0), **down)  # never below the ground
     d = rig.step(20.5, armed=False)
     assert m.state is State.LANDED and m.target_spot == (-1.0, 0.0)
 

@@ -34,7 +34,7 @@ def test_prelanding_lands_after_the_clear_dwell_at_the_point() -> None:
     assert d.events == (Event(3.25, "PRELANDING", "LANDING", "zone clear for 1.00 s at the pre-landing point: "
                               "landing on the pad", {"feed_known": True, "persons": 0, "in_zone": 0, "clear_s": 1.0,
                                                      "target": [0.0, 0.0]}, "zone_clear"),)
-    assert d.setpoint == Setpoint(PRELAND, velocity=(0.0, 0.0, 0.5))
+    assert d.setpoint == Setpoint(PRELAND, velocity=(0.0, 0.0, 0.5), down_by_velocity=True)
 
 
 def test_prelanding_waits_to_be_at_the_point() -> None:
@@ -141,14 +141,14 @@ def test_retreat_then_hover_then_resume_after_the_dwell() -> None:
     rig.step(2.25, people((1.0, 0.0)))
     d = rig.step(2.5, people((1.0, 0.0)), pos=RETREAT_PT)
     assert m.state is State.HOVER and d.setpoint == Setpoint(RETREAT_PT)
-    assert [e.reason for e in d.events] == ["at the retreat point: hovering (0.25 s since the danger was seen)"]
+    assert [e.reason for e in d.events] == ["at the retreat point: hovering (0.00 s hovered before in this approach)"]
     rig.step(3.0)
     rig.step(3.5, people((2.0, 0.0)))  # back in the zone: the dwell starts again
     rig.step(3.75)
     assert rig.step(4.5).events == () and m.state is State.HOVER
     d = rig.step(4.75)
     assert m.state is State.PRELANDING and d.setpoint == Setpoint(PRELAND)
-    assert d.events[0].reason == "zone clear for 1.00 s: resuming pre-landing" and d.events[0].data["timer_s"] == 2.5
+    assert d.events[0].reason == "zone clear for 1.00 s: resuming pre-landing" and d.events[0].data["timer_s"] == 2.25
 
 
 def test_hover_timeout_starts_the_emergency_landing() -> None:
@@ -190,7 +190,7 @@ def test_hover_time_adds_up_over_a_person_who_keeps_coming_back() -> None:
     """A person at the edge of the zone who leaves and returns must not restart the timeout for ever."""
     solver = FakeSolver(ok(-1.0, 0.0))
     m = Mission(config(hover_timeout_s=5.0), solver=solver)
-    rig = hovering(m)  # RETREAT at 2.25, HOVER at 2.5
+    rig = hovering(m)  # RETREAT at 2.125, HOVER (the timer starts) at 2.25
     rig.step(5.0, people((1.0, 0.0)), pos=RETREAT_PT)
     rig.step(5.5, CLEAR, pos=RETREAT_PT)
     d = rig.step(6.5, CLEAR, pos=RETREAT_PT)  # clear for 1 s: resume after 4.25 s of hovering
@@ -198,7 +198,8 @@ def test_hover_time_adds_up_over_a_person_who_keeps_coming_back() -> None:
     d = rig.step(7.0, people((2.5, 0.0)), pos=PRELAND)
     assert m.state is State.RETREAT and m.hover_time == 4.25  # the timer goes on, it does not restart
     rig.step(7.5, people((2.5, 0.0)), pos=RETREAT_PT)
-    d = rig.step(8.0, people((2.5, 0.0)), pos=RETREAT_PT)
+    assert m.state is State.HOVER and m.hover_time == 4.25  # the flight back was not hovering
+    d = rig.step(8.5, people((2.5, 0.0)), pos=RETREAT_PT)
     assert m.state is State.EMERGENCY_LANDING and causes(d)[0] == "hover_timeout"
 
 

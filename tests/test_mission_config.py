@@ -24,6 +24,7 @@ TABLE = {
     "prelanding_alt": "PDA_PRELAND_ALT",
     "retreat_alt": "PDA_RETREAT_ALT",
     "waypoint_radius": "PDA_WP_RADIUS",
+    "waypoint_vradius": "PDA_WP_VRAD",
     "battery_low_fraction": "PDA_BAT_LOW",
     "unknown_lowbat_action": "PDA_UNK_LOWBAT",
     "descent_speed": "PDA_DESC_SPEED",
@@ -32,7 +33,7 @@ TABLE = {
     "command_timeout_s": "PDA_CMD_TMO",
 }
 FROM_THE_CALLER = ("pad_position", "waypoints")
-NO_PARAMETER = {"stream_warmup_s": 1.2, "below_ground_m": 0.5, "replan_interval_s": 1.0, "danger_threshold": 300}
+NO_PARAMETER = {"stream_warmup_s": 1.2, "land_detector_vz_max": 0.25, "replan_interval_s": 1.0, "danger_threshold": 300}
 PX4_DEFAULTS = {"COM_OF_LOSS_T": 1.0, "MPC_LAND_SPEED": 0.7}
 
 
@@ -61,7 +62,7 @@ def test_a_field_a_parameter_sets_has_no_default_of_its_own() -> None:
 def test_every_parameter_reaches_its_field() -> None:
     changed = {"PDA_R_SCAN": 4.0, "PDA_R_SEARCH": 1.5, "PDA_R_DANGER": 0.75, "PDA_R_MARGIN": 0.125, "PDA_ALPHA": 2.0,
                "PDA_HOVER_TMO": 20.0, "PDA_CLEAR_DWELL": 2.0, "PDA_TKO_ALT": 3.0, "PDA_PRELAND_ALT": 1.5,
-               "PDA_RETREAT_ALT": 3.5, "PDA_WP_RADIUS": 0.25, "PDA_BAT_LOW": 0.25, "PDA_UNK_LOWBAT": 1,
+               "PDA_RETREAT_ALT": 3.5, "PDA_WP_RADIUS": 0.25, "PDA_WP_VRAD": 0.35, "PDA_BAT_LOW": 0.25, "PDA_UNK_LOWBAT": 1,
                "PDA_DESC_SPEED": 0.75, "PDA_OFFB_RETRY": 3, "PDA_OFFB_BACKOFF": 2.0, "PDA_CMD_TMO": 2.5,
                "PDA_RETREAT_N": 1.0, "PDA_RETREAT_E": -2.0}
     assert all(AIR_PARAMS.defaults()[name] != value for name, value in changed.items())
