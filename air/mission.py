@@ -82,6 +82,11 @@ class Mission:
         return self._zone.hover_time
 
     @property
+    def descent_target(self) -> Point2 | None:
+        """Where the final descent goes or went (north, east), or None before any descent."""
+        return self._flight.descent.target
+
+    @property
     def on_ground(self) -> bool:
         """Whether the final descent has touched down or is in ground contact (never Hold then)."""
         return self._flight.descent.on_ground

@@ -1,9 +1,15 @@
 """Closed-loop tests over real sockets.
 
-By default the air unit flies the simulated PX4 in lockstep (simulated time). Set
-``PANODOCK_FCU_URL`` (e.g. ``udpin:0.0.0.0:14540`` for PX4 SITL instance 0) to fly another MAVLink
-vehicle instead: the tests then run unchanged in real time, and those that need simulator hooks
-(the pilot's RC switch, the battery) are skipped with the reason.
+By default the air unit flies the simulated PX4 in lockstep (simulated time).
+
+``PANODOCK_FCU=px4-sitl`` flies every scenario test against a fresh real PX4 SITL per flight (SIH,
+:mod:`panodock.harness.sim.real_px4`), two flights at a time on instances 11 and 12, judged from SIH's
+ground truth; the scenario's battery and pilot hooks act through PX4's own battery and its GCS link.
+The scenario flights are all submitted when the first is asked for, so two run while the tests wait.
+
+``PANODOCK_FCU_URL`` (e.g. ``udpin:0.0.0.0:14540``) flies another running MAVLink vehicle instead,
+one flight at a time, in real time; tests that need simulator hooks (the pilot's RC switch, the
+battery) are skipped with the reason.
 """
 
 from __future__ import annotations
@@ -12,9 +18,45 @@ import os
 
 import pytest
 
+FCU = os.environ.get("PANODOCK_FCU") or None
 FCU_URL = os.environ.get("PANODOCK_FCU_URL") or None
+REAL_PX4 = FCU == "px4-sitl"
+if FCU not in (None, "px4-sitl"):
+    raise pytest.UsageError(f"PANODOCK_FCU must be px4-sitl, got {FCU!r}")
+# PX4's true touchdown is off its own estimate by its horizontal error (0.3-0.7 m p95 measured, in
+# PX4_NOTES): on a real PX4 "on the pad / on the spot" is judged within this distance of the truth.
+REAL_PX4_TOUCHDOWN_TOLERANCE_M = 1.0
 
 
 @pytest.fixture
 def fcu_url() -> str | None:
-    return FCU_URL
+    """Another running vehicle's url (PANODOCK_FCU_URL); with PANODOCK_FCU=px4-sitl, "px4-sitl"."""
+    return "px4-sitl" if REAL_PX4 else FCU_URL
+
+
+@pytest.fixture(scope="session")
+def px4_pool():
+    if not REAL_PX4:
+        yield None
+        return
+    from panodock.harness.sim.real_px4 import FlightPool
+
+    pool = FlightPool()
+    yield pool
+    pool.close()
+
+
+@pytest.fixture
+def fly(fcu_url, px4_pool):
+    """``fly(name, options)``: the SimResult of the built-in scenario ``name`` with ``options`` (a
+    RunOptions; on a real PX4 its instance and real time are the pool's)."""
+    from panodock.harness.sim.closed_loop import run_scenario
+    from panodock.harness.sim.scenario import load_scenario
+
+    def run(name, options):
+        if px4_pool is None:
+            return run_scenario(load_scenario(name), options)
+        return px4_pool.submit(name, options).result()
+
+    return run
+

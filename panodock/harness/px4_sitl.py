@@ -34,6 +34,8 @@ ENV_VAR = "PANODOCK_PX4_SITL"
 CACHE = Path(os.environ.get("XDG_CACHE_HOME", "~/.cache")).expanduser() / "panodock"
 EARTH_RADIUS_M = 6_371_000.0
 API_PORT, GCS_PORT, TRUTH_PORT = 14540, 18570, 19410
+API_LOCAL_PORT = 14580  # PX4's end of the API link
+MAX_OWN_API_PORT_INSTANCE = 9  # above it PX4 sends every instance's API link to 14549
 
 
 class Px4SitlMissing(CliError):
@@ -105,7 +107,11 @@ class SitlInstance:
 
     @property
     def fcu_url(self) -> str:
-        """Where a companion listens for PX4's API link."""
+        """A companion's end of PX4's API link. Instances above 9 all send that link to 14549 (PX4's
+        start-up script), so a companion of one of them sends to PX4's own port instead (PX4 answers
+        whoever last sent to it on the link)."""
+        if self.instance > MAX_OWN_API_PORT_INSTANCE:
+            return f"udpout:127.0.0.1:{API_LOCAL_PORT + self.instance}"
         return f"udpin:0.0.0.0:{API_PORT + self.instance}"
 
     @property
@@ -130,13 +136,34 @@ def parse_start_line(text: str) -> dict[str, str]:
 def start_instance(instance: int = 0, *, root: Path | None = None, timeout_s: float = 60.0) -> SitlInstance:
     """Start a factory-fresh PX4 SITL vehicle and return once it sends on its API port."""
     tree = runnable_tree(root or find_px4_sitl())
-    done = subprocess.run([str(tree / "run-sih"), "-i", str(instance)], capture_output=True, text=True,
-                          timeout=timeout_s)
+    own_port = instance <= MAX_OWN_API_PORT_INSTANCE  # run-sih waits on 14540+i, not PX4's port above 9
+    done = subprocess.run([str(tree / "run-sih"), "-i", str(instance)] + ([] if own_port else ["--no-wait"]),
+                          capture_output=True, text=True, timeout=timeout_s)
     if done.returncode != 0:
         raise RuntimeError(f"PX4 SITL instance {instance} did not start: {done.stderr.strip() or done.stdout}")
     fields = parse_start_line(done.stdout.strip().splitlines()[-1])
-    return SitlInstance(pid=int(fields["pid"]), instance=int(fields["instance"]), sys_id=int(fields["sys_id"]),
+    sitl = SitlInstance(pid=int(fields["pid"]), instance=int(fields["instance"]), sys_id=int(fields["sys_id"]),
                         workdir=Path(fields["workdir"]), log=Path(fields["log"]))
+    if not own_port and not _sends_on(sitl.truth_port, timeout_s=min(30.0, timeout_s)):
+        stop_instance(sitl, keep_workdir=True)
+        raise RuntimeError(f"PX4 SITL instance {instance} sent nothing on UDP {sitl.truth_port} within 30 s; "
+                           f"see {sitl.log}")
+    return sitl
+
+
+def _sends_on(port: int, *, timeout_s: float) -> bool:
+    """Whether a datagram arrives on 127.0.0.1:``port`` within ``timeout_s``."""
+    import socket
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        sock.bind(("127.0.0.1", port))
+        sock.settimeout(timeout_s)
+        try:
+            sock.recvfrom(512)
+        except socket.timeout:
+            return False
+    return True
 
 
 def stop_instance(sitl: SitlInstance, *, keep_workdir: bool = False, timeout_s: float = 5.0) -> None:

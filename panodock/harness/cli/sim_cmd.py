@@ -31,7 +31,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--plot", type=Path, default=None, help="write the run's figure (PNG)")
     p.add_argument("--alpha", type=float, default=None, help="override PDA_ALPHA")
     p.add_argument("--lockstep", action="store_true", help="simulated clock, far faster than real time")
-    p.add_argument("--fcu", default=None, help="fly another MAVLink vehicle (e.g. PX4 SITL udpin:0.0.0.0:14540)")
+    p.add_argument("--fcu", default=None,
+                   help="fly another MAVLink vehicle (e.g. udpin:0.0.0.0:14540), or 'px4-sitl': start a fresh real "
+                        "PX4 SITL for the flight, stop it after, and judge safety from SIH's ground truth")
+    p.add_argument("--px4-instance", type=int, default=None, metavar="I",
+                   help="with --fcu px4-sitl: PX4 instance number, 11..19 (default 11)")
     p.add_argument("--log", type=Path, default=None, help="write the air unit's event log (JSON lines)")
     p.add_argument("--noise", action="store_true", help="PX4 position-estimate noise and drift")
     p.add_argument("--perception", choices=("truth", "camera"), default="truth",
@@ -111,7 +115,19 @@ def run(args: argparse.Namespace) -> int:
         restarts = tuple(Restart.parse(text) for text in args.restart)
     except (FaultSpecError, ValueError) as exc:
         raise CliError(str(exc)) from None
-    if args.fcu and ((faults is not None and faults.fcu is not None) or restarts):
+    px4_instance = None
+    if args.fcu == "px4-sitl":
+        from panodock.harness import px4_sitl
+
+        px4_sitl.find_px4_sitl()  # Px4SitlMissing (a CliError: exit 2) says where it looked
+        px4_instance = 11 if args.px4_instance is None else args.px4_instance
+        if not 11 <= px4_instance <= 19:
+            raise CliError(f"--px4-instance must be 11..19 (14550, instance 10's API port, is every PX4's "
+                           f"GCS port), got {px4_instance}")
+        args.fcu = None
+    elif args.px4_instance is not None:
+        raise CliError("--px4-instance goes with --fcu px4-sitl")
+    if (args.fcu or px4_instance is not None) and ((faults is not None and faults.fcu is not None) or restarts):
         raise CliError("--faults fcu:... and --restart need the simulated vehicle (leave out --fcu)")
 
     if not args.json:
@@ -122,6 +138,7 @@ def run(args: argparse.Namespace) -> int:
                   f"{', '.join(f'{r.unit} at {r.start_on}+{r.t:g} s for {r.down_s:g} s' for r in restarts) or 'none'}",
                   flush=True)
     options = RunOptions(seed=args.seed, lockstep=args.lockstep, alpha=args.alpha, fcu_url=args.fcu,
+                         px4_sitl_instance=px4_instance,
                          event_log=args.log, noise=args.noise, faults=faults, restarts=restarts,
                          perception=args.perception, detector=args.detector)
     result = run_scenario(scenario, options)
@@ -138,8 +155,10 @@ def run(args: argparse.Namespace) -> int:
         for record in result.events:
             if record.get("event") == "transition":
                 print(f"  t={record['t'] - t0:7.2f}s  {record['from']:>17} -> {record['to']:<17} {record['reason']}")
-        print(f"outcome: {result.outcome}; touchdown: {body['touchdown']}; nearest person at touchdown: "
-              f"{body['min_person_distance_at_touchdown']} m; violations: {result.violations or 'none'}")
+        print(f"outcome: {result.outcome}; touchdown: {body['touchdown']} (true, pad frame: "
+              f"{body['truth_touchdown']}, {body['truth_touchdown_error_m']} m from the intended spot); nearest "
+              f"person at touchdown: {body['min_person_distance_at_touchdown']} m; violations: "
+              f"{result.violations or 'none'}")
         if args.plot is not None:
             print(f"plot: {body['plot']}")
     return 0 if not result.violations else 1

@@ -26,7 +26,7 @@ import tempfile
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from air.parameters import AIR_PARAMS
@@ -94,6 +94,7 @@ class RunOptions:
     px4_params: tuple[tuple[str, float], ...] = ()  # simulated PX4 parameter overrides
     perception: str = "truth"  # "truth" (error model) or "camera" (rendered frames + ground pipeline)
     detector: str = "oracle"  # with camera perception: "oracle" (the renderer's labels) or "yolo" (shipped network)
+    px4_sitl_instance: int | None = None  # a fresh real PX4 SITL on this instance (11..19), judged from SIH's truth
 
 
 Perceive = Callable[[float], tuple]
@@ -106,6 +107,26 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions(), *,
     """Fly ``scenario`` once over sockets. ``world_factory(scenario, seed=options.seed)`` makes the
     world; ``perception(world)`` says what the pad reports (default: ``options.perception``); the
     clock defaults to a lockstep clock (``options.lockstep``) or the real one."""
+    if options.px4_sitl_instance is not None:
+        return _run_on_real_px4(scenario, options, world_factory=world_factory, perception=perception)
+    return _run(scenario, options, world_factory=world_factory, perception=perception, clock=clock)
+
+
+def _run_on_real_px4(scenario: Scenario, options: RunOptions, *, world_factory, perception) -> SimResult:
+    """A fresh PX4 SITL started for this flight and stopped after it (see :mod:`.real_px4`)."""
+    from panodock.harness.sim import real_px4
+
+    if options.fcu_url is not None:
+        raise ValueError("px4_sitl_instance starts its own PX4: leave fcu_url out")
+    real = real_px4.start(options.px4_sitl_instance)
+    try:
+        return _run(scenario, replace(options, fcu_url=real.sitl.fcu_url), world_factory=world_factory,
+                    perception=perception, clock=None, real=real)
+    finally:
+        real_px4.stop(real)
+
+
+def _run(scenario: Scenario, options: RunOptions, *, world_factory, perception, clock, real=None) -> SimResult:
     external = options.fcu_url is not None
     faults = options.faults or FaultPlan()
     if external and (faults.fcu is not None or options.px4_params or options.restarts):
@@ -117,6 +138,8 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions(), *,
     values = AIR_PARAMS.defaults() | scenario.params
     if options.alpha is not None:
         values["PDA_ALPHA"] = options.alpha
+    if real is not None:
+        values["PDA_SYSID"] = real.sitl.sys_id
     store = ParamStore(AIR_PARAMS, None, dict(values))
     for name, value in list(values.items()):
         store.set(name, value, persist=False)  # validate overrides
@@ -129,19 +152,22 @@ def run_scenario(scenario: Scenario, options: RunOptions = RunOptions(), *,
                   log=log, perceive=perceive)
         rig.prepare(store)
         rules = SafetyRules.from_params(values)
-        recorder = _Recorder(rig, rules, options.restarts)
+        recorder = _Recorder(rig, rules, options.restarts, real=real)
         try:
             rig.start(recorder)
             rig.wait_for_flights()
         finally:
             rig.stop(recorder)
-    return _result(scenario, rig, recorder, values, sim_s=clock.now() - rig.t0, wall_s=time.monotonic() - wall0)
+    return _result(scenario, rig, recorder, values, sim_s=clock.now() - rig.t0, wall_s=time.monotonic() - wall0,
+                   real=real)
 
 
 def _result(scenario: Scenario, rig: Rig, recorder: _Recorder, values: dict, *, sim_s: float,
-            wall_s: float) -> SimResult:
+            wall_s: float, real=None) -> SimResult:
     companion, records = rig.companion, rig.log.records
     mission = companion.mission
+    if real is not None:
+        records = records + real.log
     link_stats: dict = {"pad": rig.link_totals("pad"), "fcu": rig.link_totals("fcu"),
                         "frames_received": rig.frames_received()}
     if rig.proxies:
@@ -149,12 +175,26 @@ def _result(scenario: Scenario, rig: Rig, recorder: _Recorder, values: dict, *, 
     if recorder.restarts_asked:
         link_stats["restarts"] = recorder.restart_log
     monitor = recorder.monitor
+    estimate_pad = companion.feed.pad_position or (0.0, 0.0, 0.0)
+    target_spot = mission.target_spot if mission is not None else None
+    truth_touchdown = truth_error = touchdown_t = None
+    if monitor.touchdown is not None:
+        truth_touchdown = (monitor.touchdown[0] - monitor.pad[0], monitor.touchdown[1] - monitor.pad[1])
+        touchdown_t = monitor.touchdowns[0][0]
+        aimed = getattr(mission, "descent_target", None)
+        if aimed is not None:  # the intended spot in the pad frame (the estimate's frame minus its pad)
+            intended = (aimed[0] - estimate_pad[0], aimed[1] - estimate_pad[1])
+            truth_error = math.hypot(truth_touchdown[0] - intended[0], truth_touchdown[1] - intended[1])
+    if real is not None and target_spot is not None:  # the judge's frame: the true pad at the origin
+        target_spot = (target_spot[0] - estimate_pad[0], target_spot[1] - estimate_pad[1])
     return SimResult(
         scenario=scenario.name, outcome=(mission.outcome if mission is not None else None) or "aborted",
         touchdown=monitor.touchdown, min_person_distance_at_touchdown=monitor.min_person_distance_at_touchdown,
         states=_states(records), violations=_violations(rig, monitor), sim_s=sim_s, wall_s=wall_s,
-        pad=companion.feed.pad_position or (0.0, 0.0, 0.0),
-        target_spot=mission.target_spot if mission is not None else None,
+        pad=monitor.pad if real is not None else estimate_pad,
+        target_spot=target_spot, truth_touchdown=truth_touchdown, truth_touchdown_error_m=truth_error,
+        touchdown_t=touchdown_t, fcu="px4-sitl" if real is not None else ("external" if rig.vehicle_sim is None
+                                                                        else "simulated"),
         alpha=values["PDA_ALPHA"], r_scan=values["PDA_R_SCAN"], r_search=values["PDA_R_SEARCH"],
         r_danger=values["PDA_R_DANGER"], events=records, track=recorder.track, link_stats=link_stats)
 
@@ -200,8 +240,9 @@ class _Recorder:
     """Samples ground truth at 10 Hz: the safety monitor, the plot's tracks, the sim hooks, and
     the restarts (timed from the air unit's transitions in its event log)."""
 
-    def __init__(self, rig: Rig, rules: SafetyRules, restarts: tuple[Restart, ...]) -> None:
+    def __init__(self, rig: Rig, rules: SafetyRules, restarts: tuple[Restart, ...], *, real=None) -> None:
         self.rig, self.world, self.vehicle_sim, self.clock = rig, rig.world, rig.vehicle_sim, rig.clock
+        self.real = real  # a real PX4 (:mod:`.real_px4`): truth from SIH, the hooks on its GCS link
         self.rules, self.t0 = rules, rig.t0
         self.feed_timeout_s = float(rig.values["PDA_FEED_TMO"])
         self.pad_proxy: FaultProxy | None = rig.proxies.get("pad")
@@ -227,6 +268,8 @@ class _Recorder:
             self.monitor = SafetyMonitor(self.rules, (0.0, 0.0, 0.0))
 
     def _truth(self):
+        if self.real is not None:
+            return self.real.truth()
         sim = self.vehicle_sim
         if sim is not None:
             model = sim.model
@@ -284,6 +327,12 @@ class _Recorder:
 
     def _sample(self, t: float) -> None:
         for event in self.world.due_events(t):
+            if self.real is not None:
+                if event.action == "battery":
+                    self.real.set_battery(float(event.value))
+                elif event.action == "pilot_mode":
+                    self.real.pilot_set_mode(int(event.value))
+                continue
             if self.vehicle_sim is None:
                 continue
             if event.action == "battery":
@@ -296,6 +345,8 @@ class _Recorder:
         self._restart_due(t)
         truth = self._truth()
         pad = companion.feed.pad_position if self.monitor is None else self.monitor.pad
+        if self.real is not None and self.monitor is None and pad is not None:
+            pad = (0.0, 0.0, 0.0)  # SIH's truth is metres from the boot position: the pad
         if truth is None or pad is None or (mission is None and self.monitor is None):
             return
         if self.monitor is None:

@@ -33,6 +33,10 @@ class SimResult:
     events: list[dict[str, Any]] = field(default_factory=list)
     track: Track = field(default_factory=Track)
     link_stats: dict[str, Any] = field(default_factory=dict)
+    truth_touchdown: tuple[float, float] | None = None  # the first true ground contact, pad frame
+    truth_touchdown_error_m: float | None = None  # its true distance from the spot the descent aimed at
+    touchdown_t: float | None = None  # seconds from the run's start to the first true ground contact
+    fcu: str = "simulated"  # "simulated", "px4-sitl" (a fresh real PX4) or "external"
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -49,6 +53,12 @@ class SimResult:
             "target_spot": None if self.target_spot is None else {"x": round(self.target_spot[0], 3),
                                                                   "y": round(self.target_spot[1], 3)},
             "alpha": self.alpha,
+            "fcu": self.fcu,
+            "truth_touchdown": None if self.truth_touchdown is None else {"x": round(self.truth_touchdown[0], 3),
+                                                                          "y": round(self.truth_touchdown[1], 3)},
+            "truth_touchdown_error_m": None if self.truth_touchdown_error_m is None
+            else round(self.truth_touchdown_error_m, 3),
+            "touchdown_t": None if self.touchdown_t is None else round(self.touchdown_t, 2),
             "link": self.link_stats,
         }
 
