@@ -28,7 +28,7 @@ if FCU not in (None, "px4-sitl"):
 REAL_PX4_TOUCHDOWN_TOLERANCE_M = 1.0
 
 
-@pytest.fixture
+@pytest.fixture(scope="session")
 def fcu_url() -> str | None:
     """Another running vehicle's url (PANODOCK_FCU_URL); with PANODOCK_FCU=px4-sitl, "px4-sitl"."""
     return "px4-sitl" if REAL_PX4 else FCU_URL

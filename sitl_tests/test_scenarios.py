@@ -9,17 +9,38 @@ from panodock.harness.sim.closed_loop import SIM_HOOKS, RunOptions, run_scenario
 from panodock.harness.sim.pad_world import PadWorld
 from panodock.harness.sim.result import expectation_problems
 from panodock.harness.sim.scenario import builtin_names, load_scenario
+from sitl_tests.conftest import REAL_PX4, REAL_PX4_TOUCHDOWN_TOLERANCE_M
 from tests.known_findings import beyond_known
+
+CAMERA_SCENARIOS = ("person_stays", "person_leaves", "clear")
+TOLERANCE = {"pad_tolerance": REAL_PX4_TOUCHDOWN_TOLERANCE_M} if REAL_PX4 else {}
+
+
+def _options(fcu_url, **fields) -> RunOptions:
+    external = fcu_url if fcu_url != "px4-sitl" else None
+    return RunOptions(lockstep=fcu_url is None, fcu_url=external, **fields)
+
+
+@pytest.fixture(scope="module", autouse=True)
+def queued_on_real_px4(px4_pool, fcu_url):
+    """On a real PX4 every flight of this module is queued at once: the pool flies two at a time."""
+    if px4_pool is not None:
+        for name in builtin_names():
+            px4_pool.submit(name, _options(fcu_url, seed=1))
+        for name in CAMERA_SCENARIOS:
+            px4_pool.submit(name, _options(fcu_url, seed=2, perception="camera"))
+        px4_pool.submit("person_stays", _options(fcu_url, seed=2, perception="camera", detector="yolo"))
 
 
 @pytest.mark.parametrize("name", builtin_names())
-def test_scenario_over_real_sockets(name, fcu_url):
+def test_scenario_over_real_sockets(name, fcu_url, fly):
     scenario = load_scenario(name)
-    if fcu_url and any(e.action in SIM_HOOKS for e in scenario.events):
-        pytest.skip(f"{name} needs simulator hooks ({', '.join(SIM_HOOKS)}) that a real vehicle lacks")
-    result = run_scenario(scenario, RunOptions(seed=1, lockstep=fcu_url is None, fcu_url=fcu_url))
+    if fcu_url and not REAL_PX4 and any(e.action in SIM_HOOKS for e in scenario.events):
+        pytest.skip(f"{name} needs simulator hooks ({', '.join(SIM_HOOKS)}) that a running vehicle lacks here "
+                    "(PANODOCK_FCU=px4-sitl has them)")
+    result = fly(name, _options(fcu_url, seed=1))
     assert beyond_known(name, result.violations) == [], result.events[-5:]
-    assert expectation_problems(result, scenario.expect) == []
+    assert expectation_problems(result, scenario.expect, **TOLERANCE) == []
     pad_stats = result.link_stats["pad"]
     assert result.link_stats["frames_received"] > 0
     if name == "spoofed_clear":
@@ -42,23 +63,21 @@ def test_alpha_flag_changes_the_spot(fcu_url):
     assert distances[1] > distances[0] + 0.05
 
 
-@pytest.mark.parametrize("name", ["person_stays", "person_leaves", "clear"])
-def test_camera_perception_through_the_ground_pipeline(name, fcu_url):
+@pytest.mark.parametrize("name", CAMERA_SCENARIOS)
+def test_camera_perception_through_the_ground_pipeline(name, fcu_url, fly):
     """The pad renders fisheye frames of the true people and runs the ground unit's stages on them."""
     scenario = load_scenario(name)
-    result = run_scenario(scenario, RunOptions(seed=2, lockstep=fcu_url is None, fcu_url=fcu_url,
-                                               perception="camera"))
+    result = fly(name, _options(fcu_url, seed=2, perception="camera"))
     assert beyond_known(name, result.violations) == []
-    assert expectation_problems(result, scenario.expect) == []
+    assert expectation_problems(result, scenario.expect, **TOLERANCE) == []
 
 
-def test_camera_perception_with_the_shipped_detector_network(fcu_url):
+def test_camera_perception_with_the_shipped_detector_network(fcu_url, fly):
     """The same with the shipped YOLOv7-tiny (ONNX Runtime) instead of the renderer's labels."""
     scenario = load_scenario("person_stays")
-    result = run_scenario(scenario, RunOptions(seed=2, lockstep=fcu_url is None, fcu_url=fcu_url,
-                                               perception="camera", detector="yolo"))
+    result = fly("person_stays", _options(fcu_url, seed=2, perception="camera", detector="yolo"))
     assert beyond_known("person_stays", result.violations) == []
-    assert expectation_problems(result, scenario.expect) == []
+    assert expectation_problems(result, scenario.expect, **TOLERANCE) == []
 
 
 

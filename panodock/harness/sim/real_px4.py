@@ -32,7 +32,7 @@ from panodock.px4 import AIRBORNE_LANDED_STATES, LANDED_STATE_UNDEFINED, split_c
 
 GCS_SYSID, GCS_COMPID = 255, 190  # a ground station (MAV_COMP_ID_MISSIONPLANNER)
 FIRST_INSTANCE = 11
-BATTERY_DRAIN_S = 5.0  # SIM_BAT_DRAIN while the scenario's battery drop happens: a few seconds
+BATTERY_DRAIN_S = 1.0  # SIM_BAT_DRAIN while the scenario's battery drop happens: about a second
 MANUAL_CONTROL_HZ = 20.0
 PILOT_LEAD_S = 1.0  # the joystick is on the link this long before the pilot switches mode
 
