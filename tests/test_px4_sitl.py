@@ -128,3 +128,33 @@ def test_comparison_fails_where_the_simulated_px4_differs():
     assert rows["first_arm_accepted_s"]["ok"]
     table = diff.markdown_table(list(rows.values()))
     assert "| offboard_accepted | 1 | – | both | **no** |" in table
+
+
+def test_instances_above_nine_are_reached_on_px4s_own_api_port():
+    """PX4's start-up script sends every instance above 9's API link to 14549: the companion sends
+    to PX4's own port instead (PX4 answers the last sender)."""
+    def instance(i):
+        return sitl.SitlInstance(pid=1, instance=i, sys_id=i + 1, workdir=Path("/tmp/x"), log=Path("/tmp/x/log"))
+
+    assert instance(2).fcu_url == "udpin:0.0.0.0:14542"
+    assert instance(11).fcu_url == "udpout:127.0.0.1:14591"
+    assert instance(11).gcs_url == "udpout:127.0.0.1:18581" and instance(11).truth_port == 19421
+
+
+def test_sim_cli_without_px4_says_where_it_looked_and_exits_2(tmp_path, monkeypatch, capsys):
+    from panodock.harness.cli import main
+
+    monkeypatch.setattr(sitl, "candidate_paths", lambda: [tmp_path / "nowhere"])
+    assert main(["sim", "--fcu", "px4-sitl", "--scenario", "clear", "--json"]) == 2
+    assert str(tmp_path / "nowhere") in capsys.readouterr().err
+
+
+def test_a_px4_armed_or_in_the_air_is_never_flown_from():
+    from panodock.harness.sim.real_px4 import GcsView, Px4NotAtRest, at_rest_problem
+    from panodock.errors import CliError
+
+    assert at_rest_problem(GcsView(1.0, False, 4, 3, 1)) is None
+    assert "already armed" in at_rest_problem(GcsView(1.0, True, 6, 0, 1))
+    assert "in the air" in at_rest_problem(GcsView(1.0, False, 4, 3, 2))
+    assert "no PX4 heartbeat" in at_rest_problem(GcsView(None, False, 0, 0, 0))
+    assert issubclass(Px4NotAtRest, CliError)

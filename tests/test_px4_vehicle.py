@@ -404,3 +404,12 @@ def test_cli_prints_where_it_listens(capsys: pytest.CaptureFixture[str]) -> None
     assert len(out) == 1 and "listening on 127.0.0.1:" in out[0] and "(udpin)" in out[0]
     with pytest.raises(SystemExit):
         parser.parse_args(["--param", "COM_OF_LOSS_T"])
+
+
+def test_a_descent_setpoint_holds_north_east_and_commands_down_by_velocity():
+    """The descent PX4's land detector recognises: x, y position and vz (type_mask 4060, yaw ignored)."""
+    from air.mission_types import Setpoint
+    from air.vehicle import setpoint_fields
+
+    mask, pos, vel, _ = setpoint_fields(Setpoint((1.0, 2.0, -0.3), velocity=(0.0, 0.0, 0.5), down_by_velocity=True))
+    assert mask == 4060 and pos[:2] == (1.0, 2.0) and vel[2] == 0.5
