@@ -27,13 +27,14 @@ class Flight:
     """Drives a model like a companion: optional setpoint stream at ``rate`` Hz, fixed time steps."""
 
     def __init__(self, model: Px4Model | None = None, t: float = 0.0) -> None:
-        self.model = model or Px4Model()
+        self.model = model or Px4Model(noise=False)
         self.t = t
         self.setpoint: tuple[float, float, float] | None = None
         self.mask = POS_ONLY
         self.velocity = (0.0, 0.0, 0.0)
         self.yaw = 0.0
         self.texts: list[str] = []
+        self.last_sp_t: float | None = None
 
     def run(self, seconds: float, *, rate: float = 20.0, until=None) -> bool:
         end = self.t + seconds
@@ -43,6 +44,7 @@ class Flight:
             self.t = round(self.t + 0.01, 6)
             if self.setpoint is not None and k % n == 0:
                 self.model.set_position_target(self.t, self.mask, self.setpoint, self.velocity, self.yaw)
+                self.last_sp_t = self.t
             k += 1
             self.model.step(self.t)
             self.texts += [s.text for s in self.model.pop_statustexts()]
@@ -65,7 +67,7 @@ class Flight:
 
 
 def test_boots_disarmed_in_hold_with_px4_heartbeat_fields() -> None:
-    model = Px4Model()
+    model = Px4Model(noise=False)
     assert not model.armed
     assert (model.main_mode, model.sub_mode) == (4, 3)
     assert model.custom_mode == (4 << 16) | (3 << 24)
@@ -99,24 +101,22 @@ def test_auto_disarm_preflight_after_com_disarm_prflt() -> None:
     assert "Disarmed by auto preflight disarming" in f.texts
 
 
-def test_offboard_refused_without_a_live_stream_of_more_than_one_second() -> None:
+def test_offboard_accepted_after_one_setpoint_and_while_disarmed_without_any() -> None:
     f = Flight()
     f.run(4.5)
-    assert f.cmd(m.CMD_DO_SET_MODE, set_mode(m.MAIN_OFFBOARD)) == m.MAV_RESULT_TEMPORARILY_REJECTED
-    f.setpoint = (0.0, 0.0, -2.0)
-    f.run(0.9)  # too young
-    assert f.cmd(m.CMD_DO_SET_MODE, set_mode(m.MAIN_OFFBOARD)) == m.MAV_RESULT_TEMPORARILY_REJECTED
-    f.run(3.0, rate=1.0)  # too slow (< 2 Hz) breaks the stream
-    assert f.cmd(m.CMD_DO_SET_MODE, set_mode(m.MAIN_OFFBOARD)) == m.MAV_RESULT_TEMPORARILY_REJECTED
-    f.run(1.2)
-    f.setpoint = None
-    f.run(0.6)  # stopped
-    assert f.cmd(m.CMD_DO_SET_MODE, set_mode(m.MAIN_OFFBOARD)) == m.MAV_RESULT_TEMPORARILY_REJECTED
-    assert f.model.mode == m.AUTO_LOITER
-    f.setpoint = (0.0, 0.0, -2.0)
-    f.run(1.1)
+    # PX4 accepts OFFBOARD while disarmed even with no setpoint, then refuses to arm without one
+    assert f.cmd(m.CMD_DO_SET_MODE, set_mode(m.MAIN_OFFBOARD)) == m.MAV_RESULT_ACCEPTED
+    assert f.cmd(m.CMD_COMPONENT_ARM_DISARM, ARM) == m.MAV_RESULT_TEMPORARILY_REJECTED
+    assert "Arming denied: no offboard signal" in f.texts
+    assert f.cmd(m.CMD_DO_SET_MODE, set_mode(m.MAIN_AUTO, m.SUB_AUTO_LOITER)) == m.MAV_RESULT_ACCEPTED
+    f.model.set_position_target(f.t, POS_ONLY, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0.0)  # one setpoint
+    assert f.cmd(m.CMD_COMPONENT_ARM_DISARM, ARM) == m.MAV_RESULT_ACCEPTED
     assert f.cmd(m.CMD_DO_SET_MODE, set_mode(m.MAIN_OFFBOARD)) == m.MAV_RESULT_ACCEPTED
     assert f.model.mode == m.OFFBOARD
+    assert f.cmd(m.CMD_DO_SET_MODE, set_mode(m.MAIN_AUTO, m.SUB_AUTO_LOITER)) == m.MAV_RESULT_ACCEPTED
+    f.run(1.1)  # armed, the setpoint is older than COM_OF_LOSS_T: refused
+    assert f.cmd(m.CMD_DO_SET_MODE, set_mode(m.MAIN_OFFBOARD)) == m.MAV_RESULT_TEMPORARILY_REJECTED
+    assert f.model.mode == m.AUTO_LOITER
 
 
 def test_offboard_takeoff_reports_takeoff_then_in_air_and_respects_limits() -> None:
@@ -132,8 +132,10 @@ def test_offboard_takeoff_reports_takeoff_then_in_air_and_respects_limits() -> N
         states.append(f.model.landed_state)
         max_up = max(max_up, -f.model.true_velocity_ned[2])
     assert states[0] == m.LANDED_STATE_ON_GROUND
-    first_takeoff = states.index(m.LANDED_STATE_TAKEOFF)
-    assert m.LANDED_STATE_IN_AIR in states[first_takeoff:]
+    assert m.LANDED_STATE_TAKEOFF not in states  # PX4 reports TAKEOFF in AUTO.TAKEOFF only
+    # "Takeoff detected" (in air) when the ramp's thrust rises, ~1 s after spool-up, before lift-off
+    in_air = states.index(m.LANDED_STATE_IN_AIR)
+    assert 1.5 < (in_air + 1) * 0.01 < 2.5
     assert states[-1] == m.LANDED_STATE_IN_AIR
     assert "Takeoff detected" in f.texts
     assert max_up <= 3.0 + 1e-6
@@ -171,7 +173,7 @@ def test_velocity_setpoint_flies_that_velocity() -> None:
 
 
 def test_setpoint_with_nothing_to_fly_or_other_frame_is_ignored() -> None:
-    model = Px4Model()
+    model = Px4Model(noise=False)
     assert not model.set_position_target(1.0, 0xFFF, (0, 0, -1), (0, 0, 0), 0.0)
     assert not model.set_position_target(1.0, POS_ONLY, (0, 0, -1), (0, 0, 0), 0.0, frame=8)
     assert model.set_position_target(1.0, POS_ONLY, (0, 0, -1), (0, 0, 0), 0.0)
@@ -196,12 +198,12 @@ def test_disarm_in_air_refused_unless_forced_then_falls() -> None:
     [(0, m.POSCTL), (1, m.ALTCTL), (2, m.STABILIZED), (3, m.AUTO_RTL), (4, m.AUTO_LAND), (5, m.AUTO_LOITER)],
 )
 def test_offboard_loss_switches_to_com_obl_rc_act_after_com_of_loss_t(action: int, mode: m.FlightMode) -> None:
-    f = Flight(Px4Model({"COM_OBL_RC_ACT": action, "COM_OF_LOSS_T": 0.7}))
+    f = Flight(Px4Model({"COM_OBL_RC_ACT": action, "COM_OF_LOSS_T": 0.7}, noise=False))
     f.airborne_offboard()
     f.setpoint = None
-    last = f.t
+    last = f.last_sp_t
     assert f.run(2.0, until=lambda v: v.mode != m.OFFBOARD)
-    assert 0.7 < f.t - last <= 0.7 + 0.011
+    assert 0.7 - 1e-6 < f.t - last <= 0.7 + 0.011  # COM_OF_LOSS_T is a float32 (0.69999999)
     assert f.model.mode == mode
     assert "Failsafe activated" in f.texts
     f.run(2.0)
@@ -209,7 +211,7 @@ def test_offboard_loss_switches_to_com_obl_rc_act_after_com_of_loss_t(action: in
 
 
 def test_offboard_loss_without_rc_falls_back_to_nav_rcl_act() -> None:
-    f = Flight(Px4Model({"NAV_RCL_ACT": 3}, rc_present=False))
+    f = Flight(Px4Model({"NAV_RCL_ACT": 3}, rc_present=False, noise=False))
     f.airborne_offboard()
     f.setpoint = None
     f.run(1.5)
@@ -255,7 +257,7 @@ def test_nav_land_descends_at_land_speed_lands_disarms_and_mode_returns_to_offbo
 
 
 def test_nav_takeoff_climbs_to_mis_takeoff_alt_then_holds() -> None:
-    f = Flight(Px4Model({"MIS_TAKEOFF_ALT": 4.0}))
+    f = Flight(Px4Model({"MIS_TAKEOFF_ALT": 4.0}, noise=False))
     f.run(4.5)
     assert f.cmd(m.CMD_COMPONENT_ARM_DISARM, ARM) == m.MAV_RESULT_ACCEPTED
     assert f.cmd(m.CMD_NAV_TAKEOFF, (0, 0, 0, 0, 0, 0, math.nan)) == m.MAV_RESULT_ACCEPTED
@@ -270,7 +272,7 @@ def test_nav_takeoff_climbs_to_mis_takeoff_alt_then_holds() -> None:
 
 
 def test_rtl_climbs_returns_home_descends_and_lands() -> None:
-    f = Flight(Px4Model({"RTL_RETURN_ALT": 10.0, "RTL_DESCEND_ALT": 5.0}))
+    f = Flight(Px4Model({"RTL_RETURN_ALT": 10.0, "RTL_DESCEND_ALT": 5.0}, noise=False))
     f.airborne_offboard()
     f.setpoint = (20.0, 0.0, -3.0)
     f.run(10.0)
@@ -292,7 +294,7 @@ def test_battery_charge_states_and_low_battery_action() -> None:
     assert charge_state(0.10, 0.15, 0.07, 0.05) == m.CHARGE_STATE_LOW
     assert charge_state(0.06, 0.15, 0.07, 0.05) == m.CHARGE_STATE_CRITICAL
     assert charge_state(0.04, 0.15, 0.07, 0.05) == m.CHARGE_STATE_EMERGENCY
-    f = Flight(Px4Model({"COM_LOW_BAT_ACT": 3}))
+    f = Flight(Px4Model({"COM_LOW_BAT_ACT": 3}, noise=False))
     f.airborne_offboard()
     f.model.set_battery(0.10)
     f.run(0.1)
@@ -311,10 +313,10 @@ def test_battery_charge_states_and_low_battery_action() -> None:
 
 
 def test_battery_drains_more_with_thrust() -> None:
-    f = Flight(Px4Model(battery_flight_time_s=100.0))
+    f = Flight(Px4Model(battery_flight_time_s=100.0, noise=False))
     f.run(10.0)
     idle = 1.0 - f.model.battery_remaining
-    f2 = Flight(Px4Model(battery_flight_time_s=100.0))
+    f2 = Flight(Px4Model(battery_flight_time_s=100.0, noise=False))
     f2.airborne_offboard()
     before = f2.model.battery_remaining
     f2.run(10.0)
@@ -330,12 +332,12 @@ def test_commands_refusals_and_unsupported() -> None:
     assert f.cmd(m.CMD_DO_SET_MODE, set_mode(m.MAIN_AUTO, 7)) == m.MAV_RESULT_TEMPORARILY_REJECTED
     assert "Unsupported auto mode" in f.texts
     assert f.cmd(m.CMD_DO_SET_MODE, set_mode(m.MAIN_AUTO, m.SUB_AUTO_MISSION)) == m.MAV_RESULT_TEMPORARILY_REJECTED
-    f.cmd(m.CMD_DO_SET_MODE, set_mode(m.MAIN_OFFBOARD), source_component=190)
-    assert "Switching to Offboard is currently not available" in f.texts
+    f.cmd(m.CMD_DO_SET_MODE, set_mode(m.MAIN_POSCTL), source_component=190)
+    assert f.model.mode == m.POSCTL
     assert f.cmd(m.CMD_NAV_LAND, (0.0,) * 7) == m.MAV_RESULT_ACCEPTED
     assert f.cmd(m.CMD_COMPONENT_ARM_DISARM, ARM) == m.MAV_RESULT_TEMPORARILY_REJECTED  # not in Land
     assert f.cmd(m.CMD_DO_SET_MODE, set_mode(m.MAIN_POSCTL)) == m.MAV_RESULT_ACCEPTED
-    assert f.cmd(m.CMD_DO_SET_MODE, (1.0, 6.0, 0, 0, 0, 0, 0)) == m.MAV_RESULT_TEMPORARILY_REJECTED
+    assert f.cmd(m.CMD_DO_SET_MODE, (1.0, 6.0, 0, 0, 0, 0, 0)) == m.MAV_RESULT_ACCEPTED  # disarmed: as PX4
     with pytest.raises(ValueError, match="7 params"):
         f.model.command_long(f.t, 400, (1.0,))
 

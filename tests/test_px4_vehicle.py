@@ -126,6 +126,7 @@ def clock() -> Iterator[LockstepClock]:
 
 def fly(clock: LockstepClock, kind: str = "udpin", model: Px4Model | None = None) -> tuple[SimulatedPx4, Companion]:
     port = free_port()
+    model = model if model is not None else Px4Model(noise=False, boot_time=clock.now())
     if kind == "udpin":  # the companion talks to the vehicle's port, the vehicle replies to it
         vehicle = SimulatedPx4(f"udpin:127.0.0.1:{port}", clock=clock, model=model)
         vehicle.start()
@@ -175,8 +176,8 @@ def test_full_offboard_flight_climb_move_land_auto_disarm(link: tuple[SimulatedP
     vehicle, companion = link
     take_off(companion)
     states = [msg.landed_state for msg in companion.of_type("EXTENDED_SYS_STATE")]
-    assert states[0] == m.LANDED_STATE_ON_GROUND and m.LANDED_STATE_TAKEOFF in states
-    assert states.index(m.LANDED_STATE_TAKEOFF) < len(states) - 1 - states[::-1].index(m.LANDED_STATE_IN_AIR)
+    assert states[0] == m.LANDED_STATE_ON_GROUND and m.LANDED_STATE_IN_AIR in states
+    assert m.LANDED_STATE_TAKEOFF not in states  # PX4: TAKEOFF in AUTO.TAKEOFF only
     assert companion.mode() == (m.MAIN_OFFBOARD, 0, True)
     companion.setpoint = (4.0, 2.0, -3.0)
     assert companion.run(10.0, lambda: abs(companion.last("LOCAL_POSITION_NED").x - 4.0) < 0.05)
@@ -199,7 +200,10 @@ def test_refusals_offboard_without_stream_arm_in_prearm_and_unsupported(link: tu
     text = companion.last("STATUSTEXT")
     assert (text.severity, text.text) == (m.SEVERITY_CRITICAL, "Preflight Fail: heading estimate not stable")
     companion.run(4.5)
-    assert companion.command(m.CMD_DO_SET_MODE, 1, m.MAIN_OFFBOARD) == m.MAV_RESULT_TEMPORARILY_REJECTED
+    # disarmed, PX4 accepts OFFBOARD with no stream, then refuses to arm until a setpoint comes
+    assert companion.command(m.CMD_DO_SET_MODE, 1, m.MAIN_OFFBOARD) == m.MAV_RESULT_ACCEPTED
+    assert companion.command(m.CMD_COMPONENT_ARM_DISARM, 1) == m.MAV_RESULT_TEMPORARILY_REJECTED
+    assert companion.command(m.CMD_DO_SET_MODE, 1, m.MAIN_AUTO, m.SUB_AUTO_LOITER) == m.MAV_RESULT_ACCEPTED
     companion.run(1.1)
     assert companion.mode() == (m.MAIN_AUTO, m.SUB_AUTO_LOITER, False)
     assert companion.command(183) == m.MAV_RESULT_UNSUPPORTED  # MAV_CMD_DO_SET_SERVO
@@ -369,7 +373,7 @@ def test_real_time_clock_link() -> None:
     clock = RealClock()
     port = free_port()
     vehicle = SimulatedPx4(
-        f"udpin:127.0.0.1:{port}", clock=clock, model=Px4Model(prearm_delay=0.3, boot_time=clock.now())
+        f"udpin:127.0.0.1:{port}", clock=clock, model=Px4Model(prearm_delay=0.3, boot_time=clock.now(), noise=False)
     )
     vehicle.start()
     conn = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=1, source_component=191)

@@ -6,8 +6,9 @@ PX4's Commander.cpp and failsafe framework:
 
 - arming is refused (TEMPORARILY_REJECTED, as PX4 answers any refused arm) during the pre-arm
   phase with "Preflight Fail: heading estimate not stable", and in modes one cannot arm in;
-- OFFBOARD is refused unless setpoints have streamed for more than 1 s at 2 Hz or more and the
-  stream is alive; losing it for more than COM_OF_LOSS_T while armed switches to the mode of
+- OFFBOARD is accepted when a setpoint newer than COM_OF_LOSS_T exists (one setpoint is enough,
+  as measured on PX4 SITL), and while disarmed even without any (arming then waits for the
+  signal); losing it for more than COM_OF_LOSS_T while armed switches to the mode of
   COM_OBL_RC_ACT with "Failsafe activated" (the user's mode changes: no way back by itself);
 - auto-disarm COM_DISARM_PRFLT after arming without take-off, COM_DISARM_LAND after landing;
   after a disarm the mode goes back to the last mode one can arm in (OFFBOARD after NAV_LAND);
@@ -26,8 +27,6 @@ from panodock.harness.px4.modes import FlightMode, StatusText
 from panodock.harness.px4.params import Px4ParamSet
 
 REFUSED = m.MAV_RESULT_TEMPORARILY_REJECTED  # what PX4 answers a refused arm/disarm/mode change
-STREAM_MAX_GAP_S = 0.5  # setpoints at >= 2 Hz ...
-STREAM_MIN_AGE_S = 1.0  # ... for more than 1 s before OFFBOARD is accepted
 QGC_COMPONENT = 190  # PX4 explains a refused mode change only to MAV_COMP_ID_MISSIONPLANNER
 
 _OFFBOARD_LOSS_MODES = {0: m.POSCTL, 1: m.ALTCTL, 2: m.STABILIZED, 3: m.AUTO_RTL, 4: m.AUTO_LAND, 5: m.AUTO_LOITER}
@@ -81,7 +80,6 @@ class Px4Commander:
         self._landed_since: float | None = None
         self._warning_at_arming = m.CHARGE_STATE_OK
         self._sp_last: float | None = None
-        self._sp_streak_start = 0.0
         self._texts: list[StatusText] = []
 
     # ------------------------------------------------------------------ queries
@@ -94,16 +92,11 @@ class Px4Commander:
 
     def note_setpoint(self, now: float) -> None:
         """A valid offboard setpoint arrived at ``now``."""
-        if self._sp_last is None or now - self._sp_last > STREAM_MAX_GAP_S:
-            self._sp_streak_start = now
         self._sp_last = now
 
     def offboard_stream_ok(self, now: float) -> bool:
-        """May OFFBOARD be entered now (stream > 1 s old, >= 2 Hz, still alive)?"""
-        if self._sp_last is None:
-            return False
-        alive = now - self._sp_last <= min(STREAM_MAX_GAP_S, self.params["COM_OF_LOSS_T"])
-        return alive and now - self._sp_streak_start > STREAM_MIN_AGE_S
+        """May OFFBOARD be entered now? A setpoint within COM_OF_LOSS_T, or disarmed (as PX4)."""
+        return self.offboard_signal(now) or not self.armed
 
     def offboard_signal(self, now: float) -> bool:
         """PX4's offboard signal: a setpoint within the last COM_OF_LOSS_T."""

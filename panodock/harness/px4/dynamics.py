@@ -80,8 +80,9 @@ def velocity_command(
             scale = limits.xy_speed / norm
             vx = vx * scale if _finite(vx) else vx
             vy = vy * scale if _finite(vy) else vy
-    if _finite(vz):
-        vz = min(max(vz, -limits.up_speed), limits.down_speed)
+    if _finite(vz):  # PX4's math::constrain: the lower bound wins (take-off ramp: up speed < 0)
+        lo, hi = -limits.up_speed, limits.down_speed
+        vz = lo if vz < lo else (hi if vz > hi else vz)
     return (vx, vy, vz)
 
 
@@ -241,6 +242,27 @@ class PointMassBody:
         """Thrust relative to hover thrust for the current acceleration."""
         ax, ay, az = self.acceleration
         return math.sqrt(ax * ax + ay * ay + (GRAVITY - az) ** 2) / GRAVITY
+
+
+class HoverThrustError:
+    """The vehicle needs more thrust to hover than PX4's hover-thrust estimate says: a downward
+    push that the velocity loop's integrator takes up in the air (linearly, in ``fade_s``) and
+    that comes back on the ground (PX4 resets the integrator there). It delays lift-off and slows
+    the first metres of a climb, as measured on PX4 SITL (SIH)."""
+
+    def __init__(self, push: float, fade_s: float) -> None:
+        self.push, self.fade_s = push, fade_s
+        self._left = 1.0
+
+    def update(self, dt: float, flying: bool) -> float:
+        """The downward acceleration (m/s^2) left over this step."""
+        if not flying:
+            self._left = 1.0
+        elif self.fade_s > 0.0:
+            self._left = max(0.0, self._left - dt / self.fade_s)
+        else:
+            self._left = 0.0
+        return self.push * self._left
 
 
 class TakeoffRamp:

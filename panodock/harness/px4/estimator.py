@@ -2,8 +2,11 @@
 
 PX4 controls on its estimate, so drift in the estimate moves the real vehicle (lateral drift
 while landing) while LOCAL_POSITION_NED looks steady. With noise on, each axis carries a bias
-that wanders as an Ornstein-Uhlenbeck process (seen in SIH: z wanders 0.5-1 m over a 30 s
-flight, 0.5-1 m lateral drift while landing) plus a little white noise. Seeded, no clock.
+that wanders as an Ornstein-Uhlenbeck process plus a little white noise; the height estimate
+starts off by a boot offset and, on the ground after a touchdown, drifts upwards. Seeded, no
+clock. The defaults (:data:`SIH_NOISE`) are PX4 SITL's (SIH), measured: local z at boot between
+-0.58 and +0.20 m, horizontal error 0.27-0.31 m p95 in a 6 s hover (0.4-0.7 m in earlier runs),
+vertical up to 0.1-0.85 m, height estimate drifting up to 2.3 m on the ground after touchdown.
 """
 
 from __future__ import annotations
@@ -19,12 +22,19 @@ from panodock.harness.px4.dynamics import Vec3
 class EstimatorNoise:
     """Stationary bias std (m) and correlation time (s) per axis group, white noise std."""
 
-    xy_bias_std: float = 0.7  # --noise defaults (SIH); GPS-grade: see scenario.REALISTIC_VEHICLE
+    xy_bias_std: float = 0.15  # PX4 SITL (SIH) defaults; GPS-grade: see scenario.REALISTIC_VEHICLE
     xy_bias_tau: float = 10.0
-    z_bias_std: float = 0.5
+    z_bias_std: float = 0.3
     z_bias_tau: float = 15.0
     position_std: float = 0.02
     velocity_std: float = 0.03
+    z_boot_mean: float = 0.0  # height estimate offset at boot (m, down positive): mean, std
+    z_boot_std: float = 0.0
+    touchdown_z_drift: float = 0.0  # m/s the height estimate rises on the ground after a touchdown ...
+    touchdown_z_drift_max: float = 0.0  # ... up to this (m)
+
+
+SIH_NOISE = EstimatorNoise(z_boot_mean=-0.19, z_boot_std=0.2, touchdown_z_drift=0.1, touchdown_z_drift_max=2.3)
 
 
 class PositionEstimator:
@@ -32,9 +42,14 @@ class PositionEstimator:
 
     def __init__(self, rng: random.Random | None, noise: EstimatorNoise | None = None) -> None:
         self._rng = rng
-        self._noise = noise or EstimatorNoise()
-        self._bias = [0.0, 0.0, 0.0]  # the estimate starts at the truth (origin at boot)
-        self.position: Vec3 = (0.0, 0.0, 0.0)
+        self._noise = noise or SIH_NOISE
+        n = self._noise
+        z0 = 0.0 if rng is None else n.z_boot_mean + n.z_boot_std * rng.gauss(0.0, 1.0)
+        self._boot_z = z0  # the horizontal estimate starts at the truth (origin at boot)
+        self._bias = [0.0, 0.0, 0.0]
+        self._touchdown = 0.0  # height estimate drift since the last touchdown (m, up: negative)
+        self._flown = False
+        self.position: Vec3 = (0.0, 0.0, z0)
         self.velocity: Vec3 = (0.0, 0.0, 0.0)
 
     @property
@@ -47,7 +62,8 @@ class PositionEstimator:
     def bias(self) -> Vec3:
         return (self._bias[0], self._bias[1], self._bias[2])
 
-    def update(self, dt: float, true_position: Vec3, true_velocity: Vec3) -> None:
+    def update(self, dt: float, true_position: Vec3, true_velocity: Vec3, *, on_ground: bool | None = None) -> None:
+        """One step; ``on_ground`` (the true contact) drives the drift after a touchdown."""
         rng = self._rng
         if rng is None:
             self.position, self.velocity = true_position, true_velocity
@@ -57,8 +73,14 @@ class PositionEstimator:
             std, tau = (n.z_bias_std, n.z_bias_tau) if i == 2 else (n.xy_bias_std, n.xy_bias_tau)
             decay = math.exp(-dt / tau) if tau > 0 else 0.0
             self._bias[i] = self._bias[i] * decay + std * math.sqrt(1.0 - decay * decay) * rng.gauss(0.0, 1.0)
+        if on_ground is not None:
+            if not on_ground:
+                self._flown, self._touchdown = True, 0.0
+            elif self._flown:
+                self._touchdown = max(-n.touchdown_z_drift_max, self._touchdown - n.touchdown_z_drift * dt)
         g, b, ps, vs = rng.gauss, self._bias, n.position_std, n.velocity_std
         x, y, z = true_position
+        z += self._boot_z + self._touchdown
         vx, vy, vz = true_velocity
         self.position = (x + b[0] + g(0.0, ps), y + b[1] + g(0.0, ps), z + b[2] + g(0.0, ps))
         self.velocity = (vx + g(0.0, vs), vy + g(0.0, vs), vz + g(0.0, vs))

@@ -1,24 +1,46 @@
-"""PX4's multicopter land detector, simplified: low speed on the ground for LNDMC_TRIG_TIME.
+"""PX4's multicopter land detector (MulticopterLandDetector), staged as PX4 stages it.
 
-The conditions (ground contact, not ramping up for take-off, vertical speed below
-LNDMC_Z_VEL_MAX, horizontal speed below LNDMC_XY_VEL_MAX) must hold for a third of the trigger
-time for ground contact, two thirds for "maybe landed" and the whole time for "landed", as PX4's
-three chained hystereses do. Leaving the ground clears all three at once. Disarmed is landed.
+Three chained hystereses: *ground contact* (low thrust, no vertical or horizontal movement and,
+until "maybe landed", a commanded descent: a downward velocity setpoint of at least
+1.1 x LNDMC_Z_VEL_MAX) held for 0.35 s, then *maybe landed* (ground contact and minimal thrust)
+for 0.25 s (then PX4 idles the motors: only losing ground contact ends it), then *landed* for
+0.3 s. Any condition failing clears the stage and the ones after it
+at once, so a rising thrust (the take-off ramp) ends "landed" before the vehicle leaves the ground,
+as PX4's "Takeoff detected" does. Disarmed is landed.
+
+Thrust is the commanded collective thrust relative to hover thrust. On the ground the velocity
+loop's integrator winds the thrust down while a descent is commanded (MPC_Z_VEL_I_ACC), which is
+where most of PX4's 1.5-3.6 s from touchdown to "landed" goes.
+
+With ``requires_descent=False`` the commanded descent is not needed (a position setpoint at or
+under the ground also lands): the simpler rule of earlier versions, for comparison only.
 """
 
 from __future__ import annotations
 
 import math
 
-from panodock.harness.px4.dynamics import Vec3
+from panodock.harness.px4.dynamics import GRAVITY, Vec3
+
+GROUND_CONTACT_S = 0.35  # PX4 GROUND_CONTACT_TRIGGER_TIME_US
+MAYBE_LANDED_S = 0.25  # PX4 MAYBE_LAND_DETECTOR_TRIGGER_TIME_US
+LANDED_S = 0.3  # PX4 LAND_DETECTOR_TRIGGER_TIME_US
+DESCENT_FACTOR = 1.1  # descent commanded: vz setpoint >= 1.1 x LNDMC_Z_VEL_MAX
+# Thrust thresholds relative to hover thrust, from PX4's MPC_THR_MIN 0.12 and MPC_THR_HOVER 0.5:
+LOW_THRUST = 0.7  # thr_min + 0.6 (hover - thr_min) (hover thrust estimate valid)
+MINIMAL_THRUST = 0.44  # thr_min + 0.1
+VEL_I_ACC = 2.0  # MPC_Z_VEL_I_ACC default (m/s^2 per m/s, per s)
 
 
 class LandDetector:
-    def __init__(self) -> None:
+    def __init__(self, *, requires_descent: bool = True) -> None:
+        self.requires_descent = requires_descent
         self.landed = True
         self.maybe_landed = True
         self.ground_contact = True
-        self._held = math.inf
+        self.in_descend = False
+        self._held = [math.inf, math.inf, math.inf]  # seconds each stage's condition has held
+        self._wind_down = 0.0  # thrust taken off by the integrator on the ground (hover ratios)
 
     def update(
         self,
@@ -26,25 +48,36 @@ class LandDetector:
         *,
         armed: bool,
         on_ground: bool,
-        taking_off: bool,
+        thrust: float,
         velocity: Vec3,
-        trigger_time: float,
+        velocity_setpoint_z: float,
         z_vel_max: float,
         xy_vel_max: float,
     ) -> None:
+        """``thrust``: commanded thrust / hover thrust; ``velocity_setpoint_z``: down positive, NaN if none."""
         if not armed:
             self.landed = self.maybe_landed = self.ground_contact = True
-            self._held = math.inf
+            self._held = [math.inf, math.inf, math.inf]
+            self._wind_down = 0.0
             return
+        if self.landed:
+            self._wind_down = 0.0  # PX4 resets the integrators while landed
+        vz_sp = velocity_setpoint_z
+        self.in_descend = vz_sp == vz_sp and vz_sp >= DESCENT_FACTOR * z_vel_max
+        if on_ground and vz_sp == vz_sp and vz_sp > 0.0 and (self.in_descend or not self.requires_descent):
+            self._wind_down = min(1.0, self._wind_down + VEL_I_ACC * vz_sp / GRAVITY * dt)
+        elif not on_ground:
+            self._wind_down = 0.0
+        thrust -= self._wind_down
         still = abs(velocity[2]) < z_vel_max and math.hypot(velocity[0], velocity[1]) < xy_vel_max
-        if on_ground and not taking_off and still:
-            self._held += dt
-        else:
-            self._held = 0.0
-        if not on_ground:
-            self.landed = self.maybe_landed = self.ground_contact = False
-            return
-        self.ground_contact = self._held >= trigger_time / 3.0
-        self.maybe_landed = self._held >= 2.0 * trigger_time / 3.0
-        if self._held >= trigger_time:
-            self.landed = True
+        descent_ok = self.in_descend or self.maybe_landed or self.landed or not self.requires_descent
+        contact = on_ground and thrust <= LOW_THRUST and still and descent_ok
+        self.ground_contact = self._stage(0, contact, GROUND_CONTACT_S, dt)
+        # once maybe landed PX4 idles the motors itself: only losing ground contact ends it
+        minimal = thrust <= MINIMAL_THRUST or self.maybe_landed
+        self.maybe_landed = self._stage(1, self.ground_contact and minimal, MAYBE_LANDED_S, dt)
+        self.landed = self._stage(2, self.maybe_landed, LANDED_S, dt)
+
+    def _stage(self, i: int, condition: bool, hold_s: float, dt: float) -> bool:
+        self._held[i] = self._held[i] + dt if condition else 0.0
+        return self._held[i] >= hold_s

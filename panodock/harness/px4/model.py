@@ -18,11 +18,13 @@ from panodock.harness.px4 import modes as m
 from panodock.harness.px4.battery import BatteryModel, charge_state
 from panodock.harness.px4.commander import Px4Commander, VehicleSnapshot
 from panodock.harness.px4.dynamics import (
+    GRAVITY,
     NAN,
     ControlGains,
     MotionLimits,
     MotionSetpoint,
     PointMassBody,
+    HoverThrustError,
     TakeoffRamp,
     Vec3,
     WindConfig,
@@ -46,6 +48,24 @@ TYPE_MASK_YAW = 1024
 TYPE_MASK_YAW_RATE = 2048
 TAKEOFF_TRIGGER_HEIGHT = 0.2  # m above the vehicle (PX4 FlightTask::_checkTakeoff)
 TAKEOFF_TRIGGER_CLIMB = 0.3  # m/s upwards
+IDLE_THRUST = 0.1  # of hover thrust, motors idling on the ground
+MIN_THRUST = 0.24  # MPC_THR_MIN / MPC_THR_HOVER
+# A downward push that the velocity integrator takes up in the air (linearly, in HOVER_PUSH_FADE_S):
+# lumps SIH's thrust deficit at lift-off and the slow first metres of a climb; calibrated on PX4
+# SITL (2.0 m at ~6.3 s after arming on a 2.5 m position setpoint, AUTO take-off 2.3 m at ~7 s).
+HOVER_PUSH = 3.0  # m/s^2
+HOVER_PUSH_FADE_S = 4.0
+HOLD_LIFTOFF_M = 0.5  # Hold entered armed on the ground but not detected landed: PX4 lifts 0.2-1 m
+
+
+def _collective_thrust(vel: Vec3, vel_sp: Vec3, acc_ff: Vec3, gains: ControlGains) -> float:
+    """Vertical thrust relative to hover thrust that the velocity loop asks for (not limited by
+    the acceleration limits, floored at MPC_THR_MIN): what PX4's land detector looks at."""
+    if vel_sp[2] == vel_sp[2]:
+        az = gains.z_vel_p * (vel_sp[2] - vel[2]) + (acc_ff[2] if acc_ff[2] == acc_ff[2] else 0.0)
+    else:
+        az = acc_ff[2] if acc_ff[2] == acc_ff[2] else -gains.z_vel_p * vel[2]
+    return max(MIN_THRUST, 1.0 - az / GRAVITY)
 
 
 def _masked(values: Sequence[float], mask: int, first_bit: int) -> Vec3:
@@ -64,8 +84,9 @@ class Px4Model:
     params
         PX4 parameter overrides (names of :mod:`panodock.harness.px4.params`).
     seed, noise
-        With ``noise`` the position estimate drifts and jitters (seeded by ``seed``); an
-        :class:`EstimatorNoise` gives the magnitudes.
+        The position estimate drifts and jitters (seeded by ``seed``) as PX4 SITL's does
+        (:data:`~panodock.harness.px4.estimator.SIH_NOISE`, the default); an
+        :class:`EstimatorNoise` gives other magnitudes; ``noise=False``: the exact truth.
     wind
         Wind and gusts on the body (:class:`WindConfig`), seeded by ``seed``; None: still air.
     boot_time
@@ -81,6 +102,10 @@ class Px4Model:
         and a Position/Altitude/Stabilized offboard-loss failsafe falls back to NAV_RCL_ACT.
     home_global
         Latitude, longitude (deg) and AMSL altitude (m) of the local origin.
+    land_requires_descent
+        PX4's land detector rule (default): a landing is detected only while a descent is
+        commanded (velocity setpoint down >= 1.1 x LNDMC_Z_VEL_MAX, as AUTO.LAND does) and the
+        thrust is low; False: on the ground and slow is enough (the earlier, laxer rule).
     """
 
     def __init__(
@@ -88,7 +113,7 @@ class Px4Model:
         params: Mapping[str, float] | None = None,
         *,
         seed: int = 0,
-        noise: bool | EstimatorNoise = False,
+        noise: bool | EstimatorNoise = True,
         wind: WindConfig | None = None,
         boot_time: float = 0.0,
         prearm_delay: float = 4.0,
@@ -96,6 +121,7 @@ class Px4Model:
         battery_flight_time_s: float = 1200.0,
         rc_present: bool = True,
         home_global: tuple[float, float, float] = DEFAULT_HOME_GLOBAL,
+        land_requires_descent: bool = True,
     ) -> None:
         if not 0.0 < physics_dt <= 0.1:
             raise ValueError(f"physics_dt must be in (0, 0.1] s, got {physics_dt}")
@@ -108,8 +134,9 @@ class Px4Model:
         self._est = PositionEstimator(random.Random(seed) if noise else None,
                                       noise if isinstance(noise, EstimatorNoise) else None)
         self._battery = BatteryModel(flight_time_s=battery_flight_time_s)
-        self._land = LandDetector()
+        self._land = LandDetector(requires_descent=land_requires_descent)
         self._ramp = TakeoffRamp()
+        self._hover_error = HoverThrustError(HOVER_PUSH, HOVER_PUSH_FADE_S)
         self._nav = Px4Navigator()
         self._boot_time = float(boot_time)
         self._time = float(boot_time)
@@ -117,6 +144,7 @@ class Px4Model:
         self._last_nav: NavOutput | None = None
         self._gains_version = -1
         self._gains = ControlGains()
+        self._commander_ready = False
         self._commander = Px4Commander(
             self.params,
             enter_mode=self._enter_mode,
@@ -125,6 +153,7 @@ class Px4Model:
             rc_present=bool(rc_present),
             home_alt_amsl=home_global[2],
         )
+        self._commander_ready = True
         self._enter_mode(m.AUTO_LOITER, None, None)
 
     # ------------------------------------------------------------------ state (read-only)
@@ -179,7 +208,7 @@ class Px4Model:
         if self._land.landed:
             return m.LANDED_STATE_ON_GROUND
         out = self._last_nav
-        if self._ramp.ramping or (out is not None and out.taking_off):
+        if out is not None and out.taking_off:
             return m.LANDED_STATE_TAKEOFF
         if out is not None and out.landing:
             return m.LANDED_STATE_LANDING
@@ -327,6 +356,10 @@ class Px4Model:
         return VehicleSnapshot(self._land.landed, self._land.maybe_landed, self._est.position, state)
 
     def _enter_mode(self, mode: FlightMode, hold_point: Vec3 | None, takeoff_z: float | None) -> None:
+        if (mode == m.AUTO_LOITER and hold_point is None and self._commander_ready and self._commander.armed
+                and not self._land.landed and self._body.position[2] > -HOLD_LIFTOFF_M):
+            x, y, z = self._est.position
+            hold_point = (x, y, z - HOLD_LIFTOFF_M)  # PX4's loiter point is not on the ground: it lifts off
         self._nav.enter(
             mode, self._est.position, self._est.velocity, self._commander.home, self.params,
             landed=self._land.landed, hold_point=hold_point, takeoff_z=takeoff_z,
@@ -357,25 +390,30 @@ class Px4Model:
         if not cmdr.armed:
             accel, yaw_rate, load = None, 0.0, 0.0
         elif self._ramp.grounded and body.on_ground:
-            accel, yaw_rate, load = (0.0, 0.0, 0.0), 0.0, 0.1  # motors idling
+            accel, yaw_rate, load = (0.0, 0.0, 0.0), 0.0, IDLE_THRUST  # motors idling
         else:
             gains, lim = self._control_gains(), out.limits
             up = self._ramp.climb_limit(lim.up_speed, gains.z_vel_p)
             if up != lim.up_speed:
                 lim = MotionLimits(lim.xy_speed, up, lim.down_speed, lim.acc_hor, lim.acc_up, lim.acc_down)
-            accel = acceleration_command(vel, velocity_command(pos, sp, gains, lim), sp.acceleration, gains, lim)
-            yaw_rate, load = self._yaw_rate_command(sp), -1.0
+            vel_sp = velocity_command(pos, sp, gains, lim)
+            accel = acceleration_command(vel, vel_sp, sp.acceleration, gains, lim)
+            load = _collective_thrust(vel, vel_sp, sp.acceleration, gains)
+            push = self._hover_error.update(dt, not body.on_ground)
+            accel = (accel[0], accel[1], accel[2] + push)
+            yaw_rate = self._yaw_rate_command(sp)
+        thrust = load
         body.step(dt, accel, yaw_rate)
-        self._est.update(dt, body.position, body.velocity)
-        self._battery.drain(dt, body.thrust_ratio() if load < 0.0 else load)
+        self._est.update(dt, body.position, body.velocity, on_ground=body.on_ground)
+        self._battery.drain(dt, body.thrust_ratio() if accel is not None and load > IDLE_THRUST else load)
         was_landed = self._land.landed
         self._land.update(
             dt,
             armed=cmdr.armed,
             on_ground=body.on_ground,
-            taking_off=self._ramp.ramping,
+            thrust=thrust,
             velocity=self._est.velocity,
-            trigger_time=p["LNDMC_TRIG_TIME"],
+            velocity_setpoint_z=sp.velocity[2],
             z_vel_max=p["LNDMC_Z_VEL_MAX"],
             xy_vel_max=p["LNDMC_XY_VEL_MAX"],
         )

@@ -52,7 +52,6 @@ PX4_PARAM_DEFS: tuple[Px4ParamDef, ...] = tuple(
             _i("COM_RC_OVERRIDE", 1, 0, 3, "sticks take over: bit 0 in auto modes, bit 1 in offboard"),
             _f("COM_OF_LOSS_T", 1.0, 0.0, 60.0, "s without offboard setpoints = offboard lost"),
             _f("COM_SPOOLUP_TIME", 1.0, 0.0, 5.0, "s of motor spool-up after arming"),
-            _f("LNDMC_TRIG_TIME", 1.0, 0.1, 10.0, "s the land conditions must hold"),
             _f("LNDMC_XY_VEL_MAX", 1.5, 0.0, 10.0, "m/s horizontal speed below which landed"),
             _f("LNDMC_Z_VEL_MAX", 0.25, 0.0, 5.0, "m/s vertical speed below which landed"),
             _f("MIS_TAKEOFF_ALT", 2.5, 0.0, 80.0, "m take-off altitude above home"),

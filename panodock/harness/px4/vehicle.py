@@ -31,6 +31,7 @@ from panodock.clock import Clock, RealClock  # noqa: E402
 from panodock.params.wire import decode_param_id, decode_value, encode_value  # noqa: E402
 from panodock.harness.px4 import modes as m  # noqa: E402
 from panodock.harness.px4 import telemetry as tm  # noqa: E402
+from panodock.harness.px4.estimator import EstimatorNoise  # noqa: E402
 from panodock.harness.px4.model import Px4Model  # noqa: E402
 from panodock.harness.px4.params import PX4_PARAM_DEFS, PX4_PARAM_INDEX  # noqa: E402
 
@@ -99,7 +100,7 @@ class SimulatedPx4:
         clock: Clock | None = None,
         model: Px4Model | None = None,
         seed: int = 0,
-        noise: bool = False,
+        noise: bool | EstimatorNoise = True,
         step_dt: float = 0.01,
     ) -> None:
         kind, host, port = _parse_url(url)
