@@ -38,6 +38,7 @@ class Timeline:
 
     vehicle: str
     acks: list[tuple[float, int, int]] = field(default_factory=list)  # (t, command, result)
+    offboard_ack_result: int | None = None  # DO_SET_MODE OFFBOARD after ONE setpoint
     offboard_accepted_s: float | None = None
     first_arm_accepted_s: float | None = None
     arm_denials: int = 0
@@ -136,7 +137,8 @@ def fly_script(url: str, truth: Truth, *, vehicle: str, timeout_s: float = 120.0
     hold = c.position or (0.0, 0.0, 0.0)
     tl.boot_z_estimate = round(hold[2], 3)
     c.setpoint(POSITION_MASK, hold)
-    if c.command(m.MAV_CMD_DO_SET_MODE, 1, MAIN_OFFBOARD, 0) == m.MAV_RESULT_ACCEPTED:
+    tl.offboard_ack_result = c.command(m.MAV_CMD_DO_SET_MODE, 1, MAIN_OFFBOARD, 0)
+    if tl.offboard_ack_result == m.MAV_RESULT_ACCEPTED:
         tl.offboard_accepted_s = round(c.now(), 2)
     climb = (hold[0], hold[1], hold[2] - CLIMB_TO_M)
     deadline = time.monotonic() + timeout_s
@@ -195,15 +197,16 @@ def _round(value: float | None) -> float | None:
 # quantity -> (how it is compared, tolerance); "abs": |sim - px4| <= tol; "rel": within tol x px4;
 # "max": sim <= px4 + tol (simulated error must not be smaller than the real one by more than tol)
 TOLERANCES = {
+    "offboard_ack_result_one_setpoint": ("abs", 0.0),  # MAV_RESULT: must be the same
     "offboard_accepted": ("present", None),
-    "first_arm_accepted_s": ("abs", 4.0),
-    "takeoff_detected_after_arm_s": ("abs", 1.5),
-    "reached_climb_after_arm_s": ("rel", 0.5),
-    "ground_contact_after_descent_s": ("rel", 0.35),
-    "land_detected_after_contact_s": ("abs", 2.0),
-    "disarmed_after_land_detected_s": ("abs", 0.6),
-    "hover_horizontal_error_p95": ("abs", 0.5),
-    "hover_vertical_error_max": ("abs", 0.6),
+    "first_arm_accepted_s": ("abs", 3.0),  # PX4's pre-arm checks pass 2.5-6 s after boot (varies)
+    "takeoff_detected_after_arm_s": ("abs", 0.6),  # PX4 1.9-2.1 s over runs (spool-up + ramp thrust)
+    "reached_climb_after_arm_s": ("rel", 0.3),  # PX4 5.6-6.6 s over runs; estimate error moves it
+    "ground_contact_after_descent_s": ("rel", 0.25),  # PX4 ~3.8 s; the boot z offset moves it
+    "land_detected_after_contact_s": ("abs", 1.5),  # PX4 1.5-3.6 s over runs
+    "disarmed_after_land_detected_s": ("abs", 0.6),  # COM_DISARM_LAND 2 s; PX4 shows 2.3-2.9 s
+    "hover_horizontal_error_p95": ("abs", 0.3),  # PX4 0.27-0.33 m here (0.4-0.7 m in earlier runs)
+    "hover_vertical_error_max": ("abs", 0.6),  # PX4 0.1-0.85 m over runs
 }
 
 
@@ -213,6 +216,7 @@ def derived(tl: Timeline) -> dict[str, float | None]:
         return None if a is None or b is None else round(b - a, 2)
 
     return {
+        "offboard_ack_result_one_setpoint": None if tl.offboard_ack_result is None else float(tl.offboard_ack_result),
         "offboard_accepted": None if tl.offboard_accepted_s is None else 1.0,
         "first_arm_accepted_s": tl.first_arm_accepted_s,
         "takeoff_detected_after_arm_s": gap(tl.first_arm_accepted_s, tl.takeoff_detected_s),
@@ -284,12 +288,16 @@ def fly_simulated_px4(*, seed: int = 0, noise: bool = True) -> Timeline:
     """The script against the simulated PX4 on a UDP socket, in real time, truth from the model."""
     import socket
 
+    from panodock.clock import RealClock
+    from panodock.harness.px4.model import Px4Model
     from panodock.harness.px4.vehicle import SimulatedPx4
 
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    vehicle = SimulatedPx4(f"udpout:127.0.0.1:{port}", seed=seed, noise=noise)
+    clock = RealClock()
+    model = Px4Model(seed=seed, noise=noise, rc_present=False, boot_time=clock.now())  # SITL has no RC
+    vehicle = SimulatedPx4(f"udpout:127.0.0.1:{port}", clock=clock, model=model)
     vehicle.start()
     try:
         def truth():
