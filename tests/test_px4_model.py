@@ -364,7 +364,7 @@ def test_param_set_validation() -> None:
     params = Px4ParamSet({"COM_OF_LOSS_T": 2.5})
     assert params["COM_OF_LOSS_T"] == 2.5
     assert not params.set("COM_OBL_RC_ACT", 1.5)
-    assert not params.set("COM_OBL_RC_ACT", 9)
+    assert params.set("COM_OBL_RC_ACT", 9) and params["COM_OBL_RC_ACT"] == 9.0  # PX4 does not range-check
     assert not params.set("MPC_LAND_SPEED", math.nan)
     assert params.set("COM_OBL_RC_ACT", 4) and params["COM_OBL_RC_ACT"] == 4.0
     with pytest.raises(ValueError, match="unknown PX4 parameter"):

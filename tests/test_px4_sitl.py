@@ -116,7 +116,7 @@ def test_comparison_states_each_quantity_and_its_tolerance():
     rows = {r["quantity"]: r for r in diff.compare(_timeline(), _timeline())}
     assert set(rows) == set(diff.TOLERANCES) and all(r["ok"] for r in rows.values())
     assert rows["land_detected_after_contact_s"]["px4"] == 3.5
-    assert rows["reached_climb_after_arm_s"]["tolerance"] == "±50%"
+    assert rows["reached_climb_after_arm_s"]["tolerance"] == "±30%"
 
 
 def test_comparison_fails_where_the_simulated_px4_differs():
@@ -124,7 +124,7 @@ def test_comparison_fails_where_the_simulated_px4_differs():
     rows = {r["quantity"]: r for r in diff.compare(_timeline(), sim)}
     assert not rows["offboard_accepted"]["ok"]
     assert not rows["land_detected_after_contact_s"]["ok"]  # PX4 detected it, the simulated one never did
-    assert not rows["takeoff_detected_after_arm_s"]["ok"]  # 5 s vs 2 s, tolerance 1.5 s
+    assert not rows["takeoff_detected_after_arm_s"]["ok"]  # 5 s vs 2 s, tolerance 0.6 s
     assert rows["first_arm_accepted_s"]["ok"]
     table = diff.markdown_table(list(rows.values()))
     assert "| offboard_accepted | 1 | – | both | **no** |" in table

@@ -246,9 +246,11 @@ def test_params_take_effect_int32_bytewise_and_loss_action(link: tuple[Simulated
 def test_param_list_read_and_set(link: tuple[SimulatedPx4, Companion]) -> None:
     vehicle, companion = link
     companion.conn.mav.param_request_list_send(1, 0)  # QGC addresses MAV_COMP_ID_ALL
-    companion.run(0.1)
+    companion.run(1.5)
     values = companion.of_type("PARAM_VALUE")
-    assert len(values) == len(PX4_PARAM_DEFS)
+    assert values[-1].param_id == "_HASH_CHECK" and values[-1].param_index == 0xFFFF  # as PX4 ends a list
+    values = values[:-1]
+    assert len(values) == len(PX4_PARAM_DEFS) == 888
     assert {v.param_count for v in values} == {len(PX4_PARAM_DEFS)}
     assert sorted(v.param_index for v in values) == list(range(len(PX4_PARAM_DEFS)))
     by_name = {v.param_id: v for v in values}
@@ -256,6 +258,8 @@ def test_param_list_read_and_set(link: tuple[SimulatedPx4, Companion]) -> None:
     assert by_name["COM_OF_LOSS_T"].param_type == MAV_PARAM_TYPE_REAL32
     assert by_name["COM_OBL_RC_ACT"].param_type == MAV_PARAM_TYPE_INT32
     assert wire_as_int(by_name["COM_OBL_RC_ACT"].param_value) == 0
+    assert wire_as_int(by_name["COM_LOW_BAT_ACT"].param_value) == 3  # SIH airframe's live default
+    assert by_name["RTL_RETURN_ALT"].param_value == 30.0 and "LNDMC_TRIG_TIME" not in by_name
     assert by_name["MPC_LAND_SPEED"].param_value == pytest.approx(0.7)
     assert by_name["COM_DISARM_PRFLT"].param_value == 10.0  # a 16-character name
     start = companion.clock.now()
@@ -267,12 +271,16 @@ def test_param_list_read_and_set(link: tuple[SimulatedPx4, Companion]) -> None:
     assert [(r.param_id, round(r.param_value, 3)) for r in reads] == [("MIS_TAKEOFF_ALT", 2.5), ("BAT_CRIT_THR", 0.07)]
     start = companion.clock.now()
     companion.conn.mav.param_set_send(1, 1, b"COM_OBL_RC_ACT", int_as_wire(3), MAV_PARAM_TYPE_INT32)
-    companion.conn.mav.param_set_send(1, 1, b"COM_OBL_RC_ACT", int_as_wire(42), MAV_PARAM_TYPE_INT32)  # refused
+    companion.conn.mav.param_set_send(1, 1, b"COM_OBL_RC_ACT", 4.0, MAV_PARAM_TYPE_REAL32)  # wrong type: refused
     companion.conn.mav.param_set_send(1, 1, b"COM_DISARM_PRFLT", 5.0, MAV_PARAM_TYPE_REAL32)
+    companion.conn.mav.param_set_send(1, 1, b"MPC_XY_P", int_as_wire(3), MAV_PARAM_TYPE_INT32)  # wrong type
+    companion.conn.mav.param_set_send(1, 1, b"BAT_LOW_THR", 0.9, MAV_PARAM_TYPE_REAL32)  # out of range: PX4 stores
     companion.run(0.1)
     sets = [(r.param_id, r.param_value) for r in companion.of_type("PARAM_VALUE", start)]
     assert [(n, wire_as_int(v)) for n, v in sets[:2]] == [("COM_OBL_RC_ACT", 3), ("COM_OBL_RC_ACT", 3)]
     assert sets[2] == ("COM_DISARM_PRFLT", 5.0)
+    assert sets[3][0] == "MPC_XY_P" and sets[3][1] == pytest.approx(0.95)
+    assert sets[4][0] == "BAT_LOW_THR" and sets[4][1] == pytest.approx(0.9)
     assert vehicle.model.params["COM_DISARM_PRFLT"] == 5.0
 
 

@@ -18,6 +18,7 @@ os.environ["MAVLINK20"] = "1"
 
 import math  # noqa: E402
 import socket  # noqa: E402
+import struct  # noqa: E402
 import threading  # noqa: E402
 import time  # noqa: E402
 from collections import deque  # noqa: E402
@@ -37,6 +38,9 @@ from panodock.harness.px4.params import PX4_PARAM_DEFS, PX4_PARAM_INDEX  # noqa:
 
 SYSID = 1
 COMPID = 1
+HASH_CHECK = "_HASH_CHECK"
+MAV_PARAM_TYPE_UINT32 = 5
+PARAMS_PER_TICK = 10  # a parameter list goes out at ~1000/s (100 Hz loop), not in one burst
 _LINK_COMMANDS = (
     m.CMD_SET_MESSAGE_INTERVAL,
     m.CMD_GET_MESSAGE_INTERVAL,
@@ -130,6 +134,7 @@ class SimulatedPx4:
         self._intervals: dict[int, float] = {k: 1.0 / hz for k, hz in tm.DEFAULT_RATES_HZ.items()}
         self._next_due: dict[int, float] = {k: self._now for k in self._intervals}
         self._received = self._sent = self._malformed = self._dropped = self._ignored = 0
+        self._param_queue: deque[int] = deque()
 
     # ------------------------------------------------------------------ lifecycle
     @property
@@ -227,6 +232,9 @@ class SimulatedPx4:
             _, data, addr = self._inbox.popleft()
             self._handle_datagram(data, addr)
         self.model.step(now)
+        for _ in range(min(PARAMS_PER_TICK, len(self._param_queue))):
+            index = self._param_queue.popleft()
+            self._send_param(index) if index >= 0 else self._send_hash_check()
         for text in self.model.pop_statustexts():
             self._send(tm.statustext(self._mav, text))
         self._stream_telemetry(now)
@@ -330,12 +338,14 @@ class SimulatedPx4:
                 main, sub = m.split_custom_mode(msg.custom_mode)
                 self._handle_command(msg, m.CMD_DO_SET_MODE, [msg.base_mode, main, sub, 0.0, 0.0, 0.0, 0.0])
         elif kind == "PARAM_REQUEST_LIST":
-            if self._params_for_me(msg):
-                for index in range(len(PX4_PARAM_DEFS)):
-                    self._send_param(index)
+            if self._params_for_me(msg):  # sent over the next ticks, then _HASH_CHECK
+                self._param_queue = deque(range(len(PX4_PARAM_DEFS))) + deque([-1])
         elif kind == "PARAM_REQUEST_READ":
             if self._params_for_me(msg):
                 index = msg.param_index
+                if index < 0 and decode_param_id(msg.param_id) == HASH_CHECK:
+                    self._send_hash_check()
+                    return
                 if index < 0:
                     index = PX4_PARAM_INDEX.get(decode_param_id(msg.param_id), -1)
                 if 0 <= index < len(PX4_PARAM_DEFS):
@@ -401,6 +411,12 @@ class SimulatedPx4:
             self._mav.param_value_encode(d.name.encode("ascii"), wire, d.param_type, len(PX4_PARAM_DEFS), index)
         )
 
+    def _send_hash_check(self) -> None:
+        """PX4 ends a parameter list with ``_HASH_CHECK`` (UINT32, param_index -1 = 65535)."""
+        wire = struct.unpack("<f", struct.pack("<I", self.model.params.hash_check()))[0]
+        self._send(self._mav.param_value_encode(HASH_CHECK.encode("ascii"), wire, MAV_PARAM_TYPE_UINT32,
+                                                len(PX4_PARAM_DEFS), 0xFFFF))
+
     def _handle_param_set(self, msg: Any) -> None:
         name = decode_param_id(msg.param_id)
         index = PX4_PARAM_INDEX.get(name)
@@ -408,6 +424,6 @@ class SimulatedPx4:
             self._ignored += 1
             return
         d = PX4_PARAM_DEFS[index]
-        value = decode_value(msg.param_value, d.param_type)  # PX4 reads the bytes as its own type
-        self.model.set_param(name, value)
+        if msg.param_type == d.param_type:  # PX4 refuses another type and answers the current value
+            self.model.set_param(name, decode_value(msg.param_value, d.param_type))
         self._send_param(index)
