@@ -416,3 +416,19 @@ def test_cli_prints_where_it_listens(capsys: pytest.CaptureFixture[str]) -> None
     assert len(out) == 1 and "listening on 127.0.0.1:" in out[0] and "(udpin)" in out[0]
     with pytest.raises(SystemExit):
         parser.parse_args(["--param", "COM_OF_LOSS_T"])
+
+
+def test_sys_status_prearm_bit_and_no_rc_when_none_connected(clock: LockstepClock) -> None:
+    model = Px4Model(noise=False, rc_present=False, prearm_delay=1.0, boot_time=clock.now())
+    vehicle, companion = fly(clock, model=model)
+    try:
+        companion.run(0.6)
+        early = companion.last("SYS_STATUS")
+        assert early.onboard_control_sensors_present & 0x10000000
+        assert not early.onboard_control_sensors_health & 0x10000000  # pre-arm not passed yet
+        assert not early.onboard_control_sensors_present & 0x10000  # no RC receiver
+        companion.run(1.0)
+        assert companion.last("SYS_STATUS").onboard_control_sensors_health & 0x10000000
+    finally:
+        companion.close()
+        vehicle.stop()

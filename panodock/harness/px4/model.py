@@ -262,6 +262,11 @@ class Px4Model:
         """MAV_BATTERY_CHARGE_STATE (escalates only, while armed)."""
         return self._commander.warning
 
+    @property
+    def rc_present(self) -> bool:
+        """Whether an RC (a safety pilot) is connected."""
+        return self._commander.rc_present
+
     def in_prearm(self, now: float) -> bool:
         return self._commander.in_prearm(now)
 

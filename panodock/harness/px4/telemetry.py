@@ -42,8 +42,11 @@ DEFAULT_RATES_HZ: dict[int, float] = {
 }
 
 # MAV_SYS_STATUS_SENSOR: gyro, accel, mag, baro, GPS, angular rate, attitude, z/alt, xy position,
-# motor outputs, RC, AHRS, battery
-_SENSORS = 0x1 | 0x2 | 0x4 | 0x8 | 0x20 | 0x400 | 0x800 | 0x1000 | 0x4000 | 0x8000 | 0x10000 | 0x200000 | 0x2000000
+# motor outputs, AHRS, battery; RC only when one is connected; the pre-arm check bit is healthy once
+# pre-arm passes (MAVSDK's is_armable reads it)
+_SENSORS = 0x1 | 0x2 | 0x4 | 0x8 | 0x20 | 0x400 | 0x800 | 0x1000 | 0x4000 | 0x8000 | 0x200000 | 0x2000000
+SENSOR_RC_RECEIVER = 0x10000
+SENSOR_PREARM_CHECK = 0x10000000
 
 # MAV_PROTOCOL_CAPABILITY: MISSION_FLOAT, PARAM_FLOAT, MISSION_INT, COMMAND_INT, PARAM_ENCODE_BYTEWISE,
 # SET_POSITION_TARGET_LOCAL_NED, MAVLINK2
@@ -58,8 +61,10 @@ def heartbeat(mav: Any, model: Px4Model, now: float) -> Any:
 
 def sys_status(mav: Any, model: Px4Model, now: float) -> Any:
     bat = model.battery
+    sensors = _SENSORS | (SENSOR_RC_RECEIVER if model.rc_present else 0) | SENSOR_PREARM_CHECK
+    health = sensors & ~SENSOR_PREARM_CHECK if model.in_prearm(now) else sensors
     return mav.sys_status_encode(
-        _SENSORS, _SENSORS, _SENSORS, 250,
+        sensors, sensors, health, 250,
         int(bat.voltage * 1000.0), int(bat.current_a * 100.0), battery_percent(model),
         0, 0, 0, 0, 0, 0,
     )
