@@ -383,3 +383,32 @@ def test_body_never_goes_below_ground() -> None:
     assert body.on_ground and body.velocity == (0.0, 0.0, 0.0)
     with pytest.raises(ValueError, match="below the ground"):
         PointMassBody((0.0, 0.0, 1.0))
+
+
+def _land_on(model: Px4Model, mask: int, setpoint, velocity, seconds: float = 25.0) -> Flight:
+    f = Flight(model)
+    f.airborne_offboard(2.0)
+    f.mask, f.setpoint, f.velocity = mask, setpoint, velocity
+    f.run(seconds, until=lambda v: not v.armed)
+    return f
+
+
+def test_land_detector_needs_a_commanded_descent_as_px4s() -> None:
+    # a position-only setpoint at the ground: on the ground at idle thrust, "in air" for ever
+    f = _land_on(Px4Model(noise=False), POS_ONLY, (0.0, 0.0, 0.5), (0.0, 0.0, 0.0))
+    assert f.model.true_position_ned[2] == 0.0 and f.model.armed
+    assert f.model.landed_state == m.LANDED_STATE_IN_AIR
+    # x, y position + 0.7 m/s down (type_mask 4060): contact, then landed, then auto-disarm
+    f = _land_on(Px4Model(noise=False), 4060, (0.0, 0.0, 0.0), (0.0, 0.0, 0.7))
+    assert not f.model.armed and "Landing detected" in f.texts
+    # the earlier, laxer rule lands on the position setpoint too
+    f = _land_on(Px4Model(noise=False, land_requires_descent=False), POS_ONLY, (0.0, 0.0, 0.5), (0.0, 0.0, 0.0))
+    assert not f.model.armed
+
+
+def test_hold_on_the_ground_when_not_detected_landed_lifts_off() -> None:
+    f = _land_on(Px4Model(noise=False), POS_ONLY, (0.0, 0.0, 0.5), (0.0, 0.0, 0.0), seconds=6.0)
+    assert f.model.true_position_ned[2] == 0.0 and not f.model.landed
+    assert f.cmd(m.CMD_DO_SET_MODE, set_mode(m.MAIN_AUTO, m.SUB_AUTO_LOITER)) == m.MAV_RESULT_ACCEPTED
+    f.run(8.0)
+    assert -1.0 <= f.model.true_position_ned[2] <= -0.2

@@ -247,7 +247,7 @@ class PointMassBody:
 class HoverThrustError:
     """The vehicle needs more thrust to hover than PX4's hover-thrust estimate says: a downward
     push that the velocity loop's integrator takes up in the air (linearly, in ``fade_s``) and
-    that comes back on the ground (PX4 resets the integrator there). It delays lift-off and slows
+    that comes back once landed (PX4 resets the integrator while landed). It delays lift-off and slows
     the first metres of a climb, as measured on PX4 SITL (SIH)."""
 
     def __init__(self, push: float, fade_s: float) -> None:

@@ -12,8 +12,8 @@ Thrust is the commanded collective thrust relative to hover thrust. On the groun
 loop's integrator winds the thrust down while a descent is commanded (MPC_Z_VEL_I_ACC), which is
 where most of PX4's 1.5-3.6 s from touchdown to "landed" goes.
 
-With ``requires_descent=False`` the commanded descent is not needed (a position setpoint at or
-under the ground also lands): the simpler rule of earlier versions, for comparison only.
+With ``requires_descent=False`` the earlier, laxer rule: on the ground, slow and not ramping up
+for take-off is enough (no commanded descent, no thrust condition), with the same stage times.
 """
 
 from __future__ import annotations
@@ -53,6 +53,7 @@ class LandDetector:
         velocity_setpoint_z: float,
         z_vel_max: float,
         xy_vel_max: float,
+        taking_off: bool = False,
     ) -> None:
         """``thrust``: commanded thrust / hover thrust; ``velocity_setpoint_z``: down positive, NaN if none."""
         if not armed:
@@ -70,11 +71,14 @@ class LandDetector:
             self._wind_down = 0.0
         thrust -= self._wind_down
         still = abs(velocity[2]) < z_vel_max and math.hypot(velocity[0], velocity[1]) < xy_vel_max
-        descent_ok = self.in_descend or self.maybe_landed or self.landed or not self.requires_descent
-        contact = on_ground and thrust <= LOW_THRUST and still and descent_ok
+        if self.requires_descent:
+            descent_ok = self.in_descend or self.maybe_landed or self.landed
+            contact = on_ground and thrust <= LOW_THRUST and still and descent_ok
+        else:
+            contact = on_ground and still and not taking_off
         self.ground_contact = self._stage(0, contact, GROUND_CONTACT_S, dt)
         # once maybe landed PX4 idles the motors itself: only losing ground contact ends it
-        minimal = thrust <= MINIMAL_THRUST or self.maybe_landed
+        minimal = thrust <= MINIMAL_THRUST or self.maybe_landed or not self.requires_descent
         self.maybe_landed = self._stage(1, self.ground_contact and minimal, MAYBE_LANDED_S, dt)
         self.landed = self._stage(2, self.maybe_landed, LANDED_S, dt)
 

@@ -54,7 +54,7 @@ MIN_THRUST = 0.24  # MPC_THR_MIN / MPC_THR_HOVER
 # lumps SIH's thrust deficit at lift-off and the slow first metres of a climb; calibrated on PX4
 # SITL (2.0 m at ~6.3 s after arming on a 2.5 m position setpoint, AUTO take-off 2.3 m at ~7 s).
 HOVER_PUSH = 3.0  # m/s^2
-HOVER_PUSH_FADE_S = 4.0
+HOVER_PUSH_FADE_S = 5.0
 HOLD_LIFTOFF_M = 0.5  # Hold entered armed on the ground but not detected landed: PX4 lifts 0.2-1 m
 
 
@@ -404,7 +404,7 @@ class Px4Model:
             vel_sp = velocity_command(pos, sp, gains, lim)
             accel = acceleration_command(vel, vel_sp, sp.acceleration, gains, lim)
             load = _collective_thrust(vel, vel_sp, sp.acceleration, gains)
-            push = self._hover_error.update(dt, not body.on_ground)
+            push = self._hover_error.update(dt, not self._land.landed)  # PX4 resets it while landed
             accel = (accel[0], accel[1], accel[2] + push)
             yaw_rate = self._yaw_rate_command(sp)
         thrust = load
@@ -419,6 +419,7 @@ class Px4Model:
             thrust=thrust,
             velocity=self._est.velocity,
             velocity_setpoint_z=sp.velocity[2],
+            taking_off=self._ramp.ramping,
             z_vel_max=p["LNDMC_Z_VEL_MAX"],
             xy_vel_max=p["LNDMC_XY_VEL_MAX"],
         )
