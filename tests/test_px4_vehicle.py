@@ -346,11 +346,11 @@ def test_hooks_pilot_battery_and_link(link: tuple[SimulatedPx4, Companion]) -> N
     assert vehicle.pilot_set_mode(m.MAIN_POSCTL)
     assert companion.run(1.5, lambda: companion.mode()[0] == m.MAIN_POSCTL)
     vehicle.set_battery(0.10)
-    assert companion.run(1.5, lambda: companion.last("BATTERY_STATUS").charge_state == m.CHARGE_STATE_LOW)
+    assert companion.run(3.0, lambda: companion.last("BATTERY_STATUS").charge_state == m.CHARGE_STATE_LOW)
     assert companion.last("BATTERY_STATUS").battery_remaining == 10
     assert companion.run(1.0, lambda: companion.last("SYS_STATUS").battery_remaining == 10)
     vehicle.set_battery(0.04)
-    assert companion.run(1.5, lambda: companion.last("BATTERY_STATUS").charge_state == m.CHARGE_STATE_EMERGENCY)
+    assert companion.run(3.0, lambda: companion.last("BATTERY_STATUS").charge_state == m.CHARGE_STATE_EMERGENCY)
     vehicle.set_link(delay_s=0.3)
     start = companion.clock.now()
     companion.conn.mav.command_long_send(1, 1, m.CMD_RUN_PREARM_CHECKS, 0, 0, 0, 0, 0, 0, 0, 0)

@@ -76,6 +76,9 @@ class Px4Commander:
         self.warning = m.CHARGE_STATE_OK
         self._mode_after_disarm = m.AUTO_LOITER
         self._armed_at = 0.0
+        self.armed_at: float | None = None  # last arming and take-off (FLIGHT_INFORMATION)
+        self.takeoff_at: float | None = None
+        self.mission_valid: Callable[[], bool] = lambda: False
         self._taken_off = False
         self._landed_since: float | None = None
         self._warning_at_arming = m.CHARGE_STATE_OK
@@ -178,7 +181,7 @@ class Px4Commander:
             return "Arming denied: no offboard signal"
         if self.mode in m.MANUAL_CONTROL_MODES and not self.rc_present:
             return "Arming denied: no manual control input"
-        if self.mode == m.AUTO_MISSION:
+        if self.mode == m.AUTO_MISSION and not self.mission_valid():
             return "Arming denied: no valid mission"
         return None
 
@@ -186,7 +189,8 @@ class Px4Commander:
         self.armed = True
         self.failsafe = False
         self.home = vehicle.position
-        self._armed_at = now
+        self._armed_at = self.armed_at = now
+        self.takeoff_at = None
         self._taken_off = False
         self._landed_since = None
         self._warning_at_arming = self.warning
@@ -258,7 +262,23 @@ class Px4Commander:
             return self.offboard_stream_ok(now)
         if mode in m.MANUAL_CONTROL_MODES:
             return self.rc_present
-        return mode != m.AUTO_MISSION  # no mission is ever uploaded
+        return mode != m.AUTO_MISSION or self.mission_valid()
+
+    def request_mode(self, now: float, mode: FlightMode, texts: list[StatusText], source: int) -> int:
+        """A mode change asked for by a command (MAV_RESULT; refusals explained as PX4 does)."""
+        return self._cmd_mode(now, mode, None, texts, source)
+
+    def arm_for_mission(self, now: float, vehicle: VehicleSnapshot, texts: list[StatusText]) -> bool:
+        """MISSION_START arms the vehicle (True when armed)."""
+        if self.armed:
+            return True
+        reason = self._arming_blocker(now, vehicle)
+        if reason is not None:
+            texts.append(_text(m.SEVERITY_CRITICAL, reason))
+            return False
+        self._arm(now, vehicle)
+        texts.append(_text(m.SEVERITY_INFO, "Armed by external command"))
+        return True
 
     def _change_mode(self, mode: FlightMode) -> None:
         """A user (command or pilot) mode change: it also ends an active failsafe."""
@@ -287,6 +307,7 @@ class Px4Commander:
         if was_landed and not vehicle.landed:
             self._texts.append(_text(m.SEVERITY_INFO, "Takeoff detected"))
             self._taken_off = True
+            self.takeoff_at = t
             self.home = vehicle.position
         elif not was_landed and vehicle.landed:
             self._texts.append(_text(m.SEVERITY_INFO, "Landing detected"))

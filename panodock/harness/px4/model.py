@@ -14,58 +14,29 @@ import math
 import random
 from collections.abc import Mapping, Sequence
 
+import time
+
+from panodock.harness.px4 import geo
 from panodock.harness.px4 import modes as m
+from panodock.harness.px4 import nav_commands
 from panodock.harness.px4.battery import BatteryModel, charge_state
 from panodock.harness.px4.commander import Px4Commander, VehicleSnapshot
-from panodock.harness.px4.dynamics import (
-    GRAVITY,
-    NAN,
-    ControlGains,
-    MotionLimits,
-    MotionSetpoint,
-    PointMassBody,
-    HoverThrustError,
-    TakeoffRamp,
-    Vec3,
-    WindConfig,
-    WindModel,
-    acceleration_command,
-    velocity_command,
-    wrap_pi,
-)
+from panodock.harness.px4.dynamics import NAN, MotionSetpoint, PointMassBody, Vec3, WindConfig, WindModel
 from panodock.harness.px4.estimator import EstimatorNoise, PositionEstimator
+from panodock.harness.px4.flight_control import IDLE_THRUST, FlightControl
 from panodock.harness.px4.land_detector import LandDetector
+from panodock.harness.px4.mission import MissionStore
 from panodock.harness.px4.modes import FlightMode, StatusText
 from panodock.harness.px4.navigator import NavOutput, Px4Navigator
 from panodock.harness.px4.params import Px4ParamSet
 
-YAW_P = 2.8  # 1/s
 DEFAULT_HOME_GLOBAL = (47.397742, 8.545594, 488.0)  # PX4 SITL's default origin (lat, lon, AMSL m)
-EARTH_RADIUS_M = 6378137.0
+EARTH_RADIUS_M = geo.EARTH_RADIUS_M
 MAV_FRAME_LOCAL_NED = 1
 TYPE_MASK_FORCE = 512
 TYPE_MASK_YAW = 1024
 TYPE_MASK_YAW_RATE = 2048
-TAKEOFF_TRIGGER_HEIGHT = 0.2  # m above the vehicle (PX4 FlightTask::_checkTakeoff)
-TAKEOFF_TRIGGER_CLIMB = 0.3  # m/s upwards
-IDLE_THRUST = 0.1  # of hover thrust, motors idling on the ground
-MIN_THRUST = 0.24  # MPC_THR_MIN / MPC_THR_HOVER
-# A downward push that the velocity integrator takes up in the air (linearly, in HOVER_PUSH_FADE_S):
-# lumps SIH's thrust deficit at lift-off and the slow first metres of a climb; calibrated on PX4
-# SITL (2.0 m at ~6.3 s after arming on a 2.5 m position setpoint, AUTO take-off 2.3 m at ~7 s).
-HOVER_PUSH = 3.0  # m/s^2
-HOVER_PUSH_FADE_S = 5.0
 HOLD_LIFTOFF_M = 0.5  # Hold entered armed on the ground but not detected landed: PX4 lifts 0.2-1 m
-
-
-def _collective_thrust(vel: Vec3, vel_sp: Vec3, acc_ff: Vec3, gains: ControlGains) -> float:
-    """Vertical thrust relative to hover thrust that the velocity loop asks for (not limited by
-    the acceleration limits, floored at MPC_THR_MIN): what PX4's land detector looks at."""
-    if vel_sp[2] == vel_sp[2]:
-        az = gains.z_vel_p * (vel_sp[2] - vel[2]) + (acc_ff[2] if acc_ff[2] == acc_ff[2] else 0.0)
-    else:
-        az = acc_ff[2] if acc_ff[2] == acc_ff[2] else -gains.z_vel_p * vel[2]
-    return max(MIN_THRUST, 1.0 - az / GRAVITY)
 
 
 def _masked(values: Sequence[float], mask: int, first_bit: int) -> Vec3:
@@ -127,7 +98,13 @@ class Px4Model:
             raise ValueError(f"physics_dt must be in (0, 0.1] s, got {physics_dt}")
         if not prearm_delay >= 0.0:
             raise ValueError(f"prearm_delay must be >= 0, got {prearm_delay}")
+        self._options = dict(seed=seed, noise=noise, wind=wind, prearm_delay=prearm_delay, physics_dt=physics_dt,
+                             battery_flight_time_s=battery_flight_time_s, rc_present=rc_present,
+                             home_global=home_global, land_requires_descent=land_requires_descent)
         self.params = Px4ParamSet(params)
+        self.unix_boot_time = time.time()  # SYSTEM_TIME / FLIGHT_INFORMATION (PX4 SITL sends wall time)
+        self.flight_uuid = random.Random(f"uuid-{seed}").getrandbits(63)
+        self.mission = MissionStore()
         self.physics_dt = float(physics_dt)
         self.home_global = home_global
         self._body = PointMassBody(wind=None if wind is None else WindModel(wind, random.Random(f"wind-{seed}")))
@@ -135,15 +112,13 @@ class Px4Model:
                                       noise if isinstance(noise, EstimatorNoise) else None)
         self._battery = BatteryModel(flight_time_s=battery_flight_time_s)
         self._land = LandDetector(requires_descent=land_requires_descent)
-        self._ramp = TakeoffRamp()
-        self._hover_error = HoverThrustError(HOVER_PUSH, HOVER_PUSH_FADE_S)
-        self._nav = Px4Navigator()
+        self._control = FlightControl()
+        self._nav = Px4Navigator(self.mission, self.global_to_local)
+        self._thrust = 0.0
         self._boot_time = float(boot_time)
         self._time = float(boot_time)
         self._offboard: MotionSetpoint | None = None
         self._last_nav: NavOutput | None = None
-        self._gains_version = -1
-        self._gains = ControlGains()
         self._commander_ready = False
         self._commander = Px4Commander(
             self.params,
@@ -153,6 +128,7 @@ class Px4Model:
             rc_present=bool(rc_present),
             home_alt_amsl=home_global[2],
         )
+        self._commander.mission_valid = lambda: self.mission.valid
         self._commander_ready = True
         self._enter_mode(m.AUTO_LOITER, None, None)
 
@@ -279,10 +255,40 @@ class Px4Model:
 
     def local_to_global(self, ned: Vec3) -> tuple[float, float, float]:
         """Latitude, longitude (deg) and AMSL altitude (m) of a local NED point (flat earth)."""
-        lat0, lon0, alt0 = self.home_global
-        lat = lat0 + math.degrees(ned[0] / EARTH_RADIUS_M)
-        lon = lon0 + math.degrees(ned[1] / (EARTH_RADIUS_M * math.cos(math.radians(lat0))))
-        return (lat, lon, alt0 - ned[2])
+        return geo.local_to_global(self.home_global, ned)
+
+    def global_to_local(self, lat: float, lon: float, alt: float) -> Vec3:
+        """The local NED point of a latitude, longitude (deg) and AMSL altitude (m)."""
+        return geo.global_to_local(self.home_global, lat, lon, alt)
+
+    @property
+    def boot_time(self) -> float:
+        return self._boot_time
+
+    @property
+    def armed_at(self) -> float | None:
+        return self._commander.armed_at
+
+    @property
+    def takeoff_at(self) -> float | None:
+        return self._commander.takeoff_at
+
+    @property
+    def throttle(self) -> float:
+        """Collective thrust as a fraction of full thrust (VFR_HUD.throttle)."""
+        return min(1.0, self._thrust * self.params["MPC_THR_HOVER"])
+
+    def rebooted(self, now: float) -> Px4Model:
+        """A fresh vehicle booted at ``now``: the same options, the parameters as set now, and the
+        stored plans (PX4 keeps parameters and the dataman across a reboot)."""
+        new = Px4Model(boot_time=now, **self._options)  # type: ignore[arg-type]
+        for name, value in self.params.as_dict().items():
+            if new.params[name] != value:
+                new.params.set(name, value)
+        new.mission = self.mission
+        new._nav.mission.store = self.mission
+        new._commander.mission_valid = lambda: new.mission.valid
+        return new
 
     def pop_statustexts(self) -> list[StatusText]:
         """STATUSTEXTs raised by :meth:`step` and the pilot hooks since the last call."""
@@ -300,6 +306,9 @@ class Px4Model:
         if len(params7) != 7:
             raise ValueError(f"a command has 7 params, got {len(params7)}")
         p = [float(v) for v in params7]
+        handled = nav_commands.handle(self, now, int(command), p, source_component)
+        if handled is not None:
+            return handled
         return self._commander.command_long(now, int(command), p, self._snapshot(), source_component)
 
     def set_position_target(
@@ -370,13 +379,6 @@ class Px4Model:
             landed=self._land.landed, hold_point=hold_point, takeoff_z=takeoff_z,
         )
 
-    def _control_gains(self) -> ControlGains:
-        if self._gains_version != self.params.version:
-            p = self.params
-            self._gains = ControlGains(p["MPC_XY_P"], p["MPC_Z_P"], p["MPC_XY_VEL_P_ACC"], p["MPC_Z_VEL_P_ACC"])
-            self._gains_version = p.version
-        return self._gains
-
     def _substep(self, t: float, dt: float) -> None:
         p, cmdr, body = self.params, self._commander, self._body
         pos, vel = self._est.position, self._est.velocity
@@ -384,30 +386,15 @@ class Px4Model:
         if out.takeoff_done and cmdr.armed and not self._land.landed:
             cmdr.takeoff_finished(self._nav.takeoff_hold_point)
             out = self._nav.update(dt, pos, cmdr.home, p, self._offboard)
+        if out.return_to_launch and cmdr.armed:
+            cmdr.request_mode(t, m.AUTO_RTL, [], 0)
+            out = self._nav.update(dt, pos, cmdr.home, p, self._offboard)
         self._last_nav = out
-        sp = out.setpoint
-        want_takeoff = self._land.landed and (
-            (sp.position[2] == sp.position[2] and sp.position[2] < pos[2] - TAKEOFF_TRIGGER_HEIGHT)
-            or (sp.velocity[2] == sp.velocity[2] and sp.velocity[2] < -TAKEOFF_TRIGGER_CLIMB)
+        accel, yaw_rate, load = self._control.update(
+            dt, p, out, armed=cmdr.armed, landed=self._land.landed, on_ground=body.on_ground, pos=pos, vel=vel,
+            yaw=body.yaw,
         )
-        self._ramp.update(dt, cmdr.armed, self._land.landed, want_takeoff, p["COM_SPOOLUP_TIME"], p["MPC_TKO_RAMP_T"])
-        accel: Vec3 | None
-        if not cmdr.armed:
-            accel, yaw_rate, load = None, 0.0, 0.0
-        elif self._ramp.grounded and body.on_ground:
-            accel, yaw_rate, load = (0.0, 0.0, 0.0), 0.0, IDLE_THRUST  # motors idling
-        else:
-            gains, lim = self._control_gains(), out.limits
-            up = self._ramp.climb_limit(lim.up_speed, gains.z_vel_p)
-            if up != lim.up_speed:
-                lim = MotionLimits(lim.xy_speed, up, lim.down_speed, lim.acc_hor, lim.acc_up, lim.acc_down)
-            vel_sp = velocity_command(pos, sp, gains, lim)
-            accel = acceleration_command(vel, vel_sp, sp.acceleration, gains, lim)
-            load = _collective_thrust(vel, vel_sp, sp.acceleration, gains)
-            push = self._hover_error.update(dt, not self._land.landed)  # PX4 resets it while landed
-            accel = (accel[0], accel[1], accel[2] + push)
-            yaw_rate = self._yaw_rate_command(sp)
-        thrust = load
+        thrust = self._thrust = load
         body.step(dt, accel, yaw_rate)
         self._est.update(dt, body.position, body.velocity, on_ground=body.on_ground)
         self._battery.drain(dt, body.thrust_ratio() if accel is not None and load > IDLE_THRUST else load)
@@ -418,19 +405,9 @@ class Px4Model:
             on_ground=body.on_ground,
             thrust=thrust,
             velocity=self._est.velocity,
-            velocity_setpoint_z=sp.velocity[2],
-            taking_off=self._ramp.ramping,
+            velocity_setpoint_z=out.setpoint.velocity[2],
+            taking_off=self._control.ramp.ramping,
             z_vel_max=p["LNDMC_Z_VEL_MAX"],
             xy_vel_max=p["LNDMC_XY_VEL_MAX"],
         )
         cmdr.update(t, self._snapshot(), was_landed)
-
-    def _yaw_rate_command(self, sp: MotionSetpoint) -> float:
-        max_rate = math.radians(self.params["MPC_YAWRAUTO_MAX"])
-        if sp.yaw == sp.yaw:
-            rate = YAW_P * wrap_pi(sp.yaw - self._body.yaw)
-        elif sp.yaw_rate == sp.yaw_rate:
-            rate = sp.yaw_rate
-        else:
-            return 0.0
-        return max(-max_rate, min(max_rate, rate))

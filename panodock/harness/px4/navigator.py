@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 from panodock.harness.px4 import modes as m
 from panodock.harness.px4.dynamics import NAN, MotionLimits, MotionSetpoint, Vec3, braking_point
+from panodock.harness.px4.mission import MissionRunner, MissionStore, ToLocal
 from panodock.harness.px4.params import Px4ParamSet
 
 TAKEOFF_ALT_ACCEPTANCE = 0.8  # m, PX4 NAV_MC_ALT_RAD
@@ -56,6 +57,16 @@ class NavOutput:
     taking_off: bool = False  # AUTO.TAKEOFF climbing
     landing: bool = False  # a landing descent (Land, or Return's last phase)
     takeoff_done: bool = False  # AUTO.TAKEOFF reached its altitude: PX4 switches to Hold
+    return_to_launch: bool = False  # a mission's NAV_RETURN_TO_LAUNCH: PX4 switches to Return
+
+
+@dataclass(frozen=True)
+class Orbit:
+    """DO_ORBIT: circle ``center`` (local NED) at ``radius`` m, ``speed`` m/s (positive: clockwise)."""
+
+    center: Vec3
+    radius: float
+    speed: float
 
 
 class RtlPhase:
@@ -65,8 +76,13 @@ class RtlPhase:
 class Px4Navigator:
     """Per-mode setpoint generation; :meth:`enter` on every mode change, :meth:`update` each step."""
 
-    def __init__(self) -> None:
+    def __init__(self, mission: MissionStore | None = None, to_local: ToLocal | None = None) -> None:
         self.mode = m.AUTO_LOITER
+        self.mission = MissionRunner(mission if mission is not None else MissionStore())
+        self._to_local: ToLocal = to_local if to_local is not None else (lambda lat, lon, alt: (0.0, 0.0, -alt))
+        self.cruise_speed: float | None = None  # DO_CHANGE_SPEED (None: MPC_XY_CRUISE)
+        self.orbit: Orbit | None = None
+        self._orbit_angle = 0.0
         self._hold: Vec3 = (0.0, 0.0, 0.0)
         self._takeoff_z = 0.0
         self._rtl_phase = RtlPhase.IDLE
@@ -100,6 +116,18 @@ class Px4Navigator:
             self._hold = (position[0], position[1], self._takeoff_z)
         elif mode == m.AUTO_RTL:
             self._enter_rtl(position, home, p, landed)
+        elif mode == m.AUTO_MISSION:
+            self.mission.start(self._hold)
+        elif mode == m.ORBIT and self.orbit is not None:
+            c = self.orbit.center
+            self._orbit_angle = math.atan2(position[1] - c[1], position[0] - c[0])
+
+    def cruise(self, p: Px4ParamSet) -> float:
+        return self.cruise_speed if self.cruise_speed is not None else p["MPC_XY_CRUISE"]
+
+    def reposition(self, point: Vec3) -> None:
+        """DO_REPOSITION in Hold: loiter at ``point`` from now on."""
+        self._hold = point
 
     def _enter_rtl(self, position: Vec3, home: Vec3, p: Px4ParamSet, landed: bool) -> None:
         if landed:
@@ -128,7 +156,7 @@ class Px4Navigator:
             sp = offboard if offboard is not None else MotionSetpoint(position=self._hold)
             return NavOutput(sp, limits_from(p))
         if mode in (m.POSCTL, m.AUTO_LOITER):
-            xy = p["MPC_XY_VEL_MAX"] if mode == m.POSCTL else p["MPC_XY_CRUISE"]
+            xy = p["MPC_XY_VEL_MAX"] if mode == m.POSCTL else self.cruise(p)
             return NavOutput(MotionSetpoint(position=self._hold), limits_from(p, xy_speed=xy))
         if mode == m.ALTCTL:
             sp = MotionSetpoint(position=(NAN, NAN, self._hold[2]), velocity=(0.0, 0.0, NAN))
@@ -143,7 +171,29 @@ class Px4Navigator:
             return self._land_output(position, home, p, self._hold)
         if mode == m.AUTO_RTL:
             return self._rtl_output(dt, position, home, p)
+        if mode == m.AUTO_MISSION:
+            return self._mission_output(dt, position, home, p)
+        if mode == m.ORBIT and self.orbit is not None:
+            return self._orbit_output(dt, p)
         return NavOutput(MotionSetpoint(position=self._hold), limits_from(p, xy_speed=p["MPC_XY_CRUISE"]))
+
+    def _mission_output(self, dt: float, position: Vec3, home: Vec3, p: Px4ParamSet) -> NavOutput:
+        step = self.mission.update(dt, position, home, p, self.cruise(p), self._to_local)
+        if step.landing:
+            return self._land_output(position, home, p, step.setpoint.position)
+        limits = limits_from(p, xy_speed=step.xy_speed, up_speed=p["MPC_TKO_SPEED"] if step.taking_off else None)
+        return NavOutput(step.setpoint, limits, taking_off=step.taking_off, return_to_launch=step.return_to_launch)
+
+    def _orbit_output(self, dt: float, p: Px4ParamSet) -> NavOutput:
+        o = self.orbit
+        assert o is not None
+        radius = max(o.radius, 1.0)
+        self._orbit_angle += o.speed / radius * dt
+        a = self._orbit_angle
+        sign = 1.0 if o.speed >= 0 else -1.0
+        pos = (o.center[0] + radius * math.cos(a), o.center[1] + radius * math.sin(a), o.center[2])
+        vel = (-abs(o.speed) * math.sin(a) * sign, abs(o.speed) * math.cos(a) * sign, NAN)
+        return NavOutput(MotionSetpoint(position=pos, velocity=vel), limits_from(p))
 
     @property
     def takeoff_hold_point(self) -> Vec3:
