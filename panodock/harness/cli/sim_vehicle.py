@@ -1,7 +1,9 @@
 """``panodock sim vehicle``: a simulated PX4 multicopter on a MAVLink 2 UDP link until Ctrl-C.
 
 ``--url udpout:127.0.0.1:14540`` sends to a companion listening there (as PX4 SITL does);
-``--url udpin:0.0.0.0:14540`` listens and replies to whoever last sent to it.
+``--url udpin:0.0.0.0:14540`` listens and replies to whoever last sent to it. ``--gcs-url
+udpout:127.0.0.1:14550 --gcs-local-port 18570`` adds PX4 SITL's GCS link. No RC is connected
+unless ``--rc``.
 """
 
 from __future__ import annotations
@@ -48,6 +50,10 @@ def _param(text: str) -> tuple[str, float]:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--url", default="udpout:127.0.0.1:14540", help="udpin:HOST:PORT or udpout:HOST:PORT")
+    parser.add_argument("--gcs-url", default=None,
+                        help="a GCS link too, e.g. udpout:127.0.0.1:14550 (replies to the last sender)")
+    parser.add_argument("--gcs-local-port", type=int, default=None, help="the GCS link's own port (PX4: 18570)")
+    parser.add_argument("--rc", action="store_true", help="an RC (safety pilot) is connected (default: none)")
     parser.add_argument("--seed", type=int, default=0, help="random seed of the estimate noise")
     parser.add_argument("--noise", action="store_true", help="position estimate drift and noise as in SIH")
     parser.add_argument("--speedup", type=float, default=1.0, help="simulated seconds per wall second")
@@ -69,9 +75,11 @@ def run(args: argparse.Namespace) -> int:
     clock = RealClock() if args.speedup == 1.0 else _ScaledClock(args.speedup)
     try:
         model = Px4Model(
-            dict(args.param), seed=args.seed, noise=args.noise, boot_time=clock.now(), prearm_delay=args.prearm_delay
+            dict(args.param), seed=args.seed, noise=args.noise, boot_time=clock.now(), prearm_delay=args.prearm_delay,
+            rc_present=args.rc,
         )
-        vehicle = SimulatedPx4(args.url, clock=clock, model=model)
+        vehicle = SimulatedPx4(args.url, gcs_url=args.gcs_url, gcs_local_port=args.gcs_local_port, clock=clock,
+                               model=model)
     except (ValueError, OSError) as exc:
         raise CliError(str(exc)) from None
     vehicle.start()

@@ -121,7 +121,7 @@ class MissionTransfer:
             self.send_current()
 
     def _ack(self, result: int, mission_type: int) -> None:
-        self._send(self._mav.mission_ack_encode(*self._peer, result, mission_type, self.store_id(mission_type)))
+        self._send(self._mav.mission_ack_encode(*self._peer, result, mission_type))
 
     def store_id(self, mission_type: int) -> int:
         return self.store.opaque_id(mission_type) if mission_type in _PLANS else 0
@@ -134,7 +134,7 @@ class MissionTransfer:
             self._ack(MAV_MISSION_ERROR, mission_type)
             return
         count = len(self.store.items(mission_type))
-        self._send(self._mav.mission_count_encode(*self._peer, count, mission_type, self.store_id(mission_type)))
+        self._send(self._mav.mission_count_encode(*self._peer, count, mission_type))
 
     def _on_mission_request_int(self, msg: Any, now: float) -> None:
         item = self._requested(msg)

@@ -53,7 +53,7 @@ class MAVLinkProtocolVersionMessage(mavlink2.MAVLink_message):
     lengths = [1, 1, 1, 8, 8]
     array_lengths = [0, 0, 0, 8, 8]
     crc_extra = 217
-    unpacker = struct.Struct("<HHH8s8s")
+    unpacker = struct.Struct("<HHH8B8B")
     instance_field = None
     instance_offset = -1
 
@@ -67,7 +67,7 @@ class MAVLinkProtocolVersionMessage(mavlink2.MAVLink_message):
 
     def pack(self, mav: Any, force_mavlink1: bool = False) -> bytes:
         payload = self.unpacker.pack(self.version, self.min_version, self.max_version,
-                                     bytes(self.spec_version_hash), bytes(self.library_version_hash))
+                                     *bytes(self.spec_version_hash), *bytes(self.library_version_hash))
         return self._pack(mav, self.crc_extra, payload, force_mavlink1=force_mavlink1)
 
 
