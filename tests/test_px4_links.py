@@ -222,3 +222,34 @@ def test_sim_vehicle_cli_has_gcs_link_and_no_rc_by_default() -> None:
     sim_vehicle.add_arguments(parser)
     args = parser.parse_args(["--gcs-url", "udpout:127.0.0.1:14550", "--gcs-local-port", "18570"])
     assert (args.gcs_url, args.gcs_local_port, args.rc) == ("udpout:127.0.0.1:14550", 18570, False)
+
+
+def test_mavsdk_uploads_and_downloads_a_mission() -> None:
+    """MAVSDK (native binding, v4) finds the autopilot and runs the mission protocol against it."""
+    mavsdk = pytest.importorskip("mavsdk", reason="MAVSDK-Python is not installed in this environment")
+    try:
+        from mavsdk.plugins.mission_raw import MissionItem, MissionRaw
+    except ImportError as exc:  # the gRPC-based MAVSDK-Python (< v4) has another API
+        pytest.skip(f"MAVSDK without the native mission_raw plugin: {exc}")
+    from panodock.clock import RealClock
+
+    port = free_port()
+    clock = RealClock()
+    vehicle = SimulatedPx4(f"udpout:127.0.0.1:{port}", clock=clock,
+                           model=Px4Model(noise=False, boot_time=clock.now()))
+    vehicle.start()
+    sdk = mavsdk.Mavsdk(mavsdk.Configuration.create_with_component_type(mavsdk.ComponentType.GROUND_STATION))
+    try:
+        sdk.add_any_connection(f"udpin://0.0.0.0:{port}")
+        system = sdk.first_autopilot(10.0)
+        assert system is not None, "MAVSDK found no autopilot"
+        mission = MissionRaw(system)
+        items = [MissionItem(0, 6, 22, 1, 1, 0, 0, 0, math.nan, int(LAT0 * 1e7), int(LON0 * 1e7), 5.0, 0),
+                 MissionItem(1, 6, 16, 0, 1, 0, 0, 0, math.nan, int((LAT0 + 1e-4) * 1e7), int(LON0 * 1e7), 5.0, 0)]
+        mission.upload_mission(items)
+        got = mission.download_mission()
+        assert [(i.seq, i.command, i.x) for i in got] == [(0, 22, int(LAT0 * 1e7)), (1, 16, int((LAT0 + 1e-4) * 1e7))]
+        assert len(vehicle.model.mission.items(0)) == 2
+    finally:
+        sdk.destroy()
+        assert vehicle.stop()

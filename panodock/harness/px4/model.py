@@ -10,41 +10,28 @@ Monte Carlo harness can run it directly.
 
 from __future__ import annotations
 
-import math
 import random
-from collections.abc import Mapping, Sequence
-
 import time
+from collections.abc import Mapping, Sequence
 
 from panodock.harness.px4 import geo
 from panodock.harness.px4 import modes as m
 from panodock.harness.px4 import nav_commands
 from panodock.harness.px4.battery import BatteryModel, charge_state
 from panodock.harness.px4.commander import Px4Commander, VehicleSnapshot
-from panodock.harness.px4.dynamics import NAN, MotionSetpoint, PointMassBody, Vec3, WindConfig, WindModel
+from panodock.harness.px4.dynamics import MotionSetpoint, PointMassBody, Vec3, WindConfig, WindModel
 from panodock.harness.px4.estimator import EstimatorNoise, PositionEstimator
 from panodock.harness.px4.flight_control import IDLE_THRUST, FlightControl
 from panodock.harness.px4.land_detector import LandDetector
 from panodock.harness.px4.mission import MissionStore
 from panodock.harness.px4.modes import FlightMode, StatusText
 from panodock.harness.px4.navigator import NavOutput, Px4Navigator
+from panodock.harness.px4.offboard import MAV_FRAME_LOCAL_NED, offboard_setpoint
 from panodock.harness.px4.params import Px4ParamSet
 
 DEFAULT_HOME_GLOBAL = (47.397742, 8.545594, 488.0)  # PX4 SITL's default origin (lat, lon, AMSL m)
 EARTH_RADIUS_M = geo.EARTH_RADIUS_M
-MAV_FRAME_LOCAL_NED = 1
-TYPE_MASK_FORCE = 512
-TYPE_MASK_YAW = 1024
-TYPE_MASK_YAW_RATE = 2048
 HOLD_LIFTOFF_M = 0.5  # Hold entered armed on the ground but not detected landed: PX4 lifts 0.2-1 m
-
-
-def _masked(values: Sequence[float], mask: int, first_bit: int) -> Vec3:
-    out = []
-    for i, v in enumerate(values):
-        v = float(v)
-        out.append(NAN if (mask & (first_bit << i)) or not math.isfinite(v) else v)
-    return (out[0], out[1], out[2])
 
 
 class Px4Model:
@@ -324,17 +311,10 @@ class Px4Model:
         frame: int = MAV_FRAME_LOCAL_NED,
     ) -> bool:
         """SET_POSITION_TARGET_LOCAL_NED; False (ignored) for another frame or nothing to fly."""
-        if frame != MAV_FRAME_LOCAL_NED:
+        sp = offboard_setpoint(frame, type_mask, position, velocity, yaw, acceleration, yaw_rate)
+        if sp is None:
             return False
-        mask = int(type_mask)
-        pos = _masked(position, mask, 1)
-        vel = _masked(velocity, mask, 8)
-        acc = _masked(acceleration, mask | (0x1C0 if mask & TYPE_MASK_FORCE else 0), 64)
-        if all(v != v for v in pos + vel + acc):
-            return False
-        yaw_sp = NAN if (mask & TYPE_MASK_YAW) or not math.isfinite(yaw) else float(yaw)
-        rate_sp = NAN if (mask & TYPE_MASK_YAW_RATE) or not math.isfinite(yaw_rate) else float(yaw_rate)
-        self._offboard = MotionSetpoint(pos, vel, acc, yaw_sp, rate_sp)
+        self._offboard = sp
         self._commander.note_setpoint(now)
         return True
 
