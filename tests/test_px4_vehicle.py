@@ -126,6 +126,7 @@ def clock() -> Iterator[LockstepClock]:
 
 def fly(clock: LockstepClock, kind: str = "udpin", model: Px4Model | None = None) -> tuple[SimulatedPx4, Companion]:
     port = free_port()
+    model = model if model is not None else Px4Model(noise=False, boot_time=clock.now())
     if kind == "udpin":  # the companion talks to the vehicle's port, the vehicle replies to it
         vehicle = SimulatedPx4(f"udpin:127.0.0.1:{port}", clock=clock, model=model)
         vehicle.start()
@@ -175,8 +176,8 @@ def test_full_offboard_flight_climb_move_land_auto_disarm(link: tuple[SimulatedP
     vehicle, companion = link
     take_off(companion)
     states = [msg.landed_state for msg in companion.of_type("EXTENDED_SYS_STATE")]
-    assert states[0] == m.LANDED_STATE_ON_GROUND and m.LANDED_STATE_TAKEOFF in states
-    assert states.index(m.LANDED_STATE_TAKEOFF) < len(states) - 1 - states[::-1].index(m.LANDED_STATE_IN_AIR)
+    assert states[0] == m.LANDED_STATE_ON_GROUND and m.LANDED_STATE_IN_AIR in states
+    assert m.LANDED_STATE_TAKEOFF not in states  # PX4: TAKEOFF in AUTO.TAKEOFF only
     assert companion.mode() == (m.MAIN_OFFBOARD, 0, True)
     companion.setpoint = (4.0, 2.0, -3.0)
     assert companion.run(10.0, lambda: abs(companion.last("LOCAL_POSITION_NED").x - 4.0) < 0.05)
@@ -199,7 +200,10 @@ def test_refusals_offboard_without_stream_arm_in_prearm_and_unsupported(link: tu
     text = companion.last("STATUSTEXT")
     assert (text.severity, text.text) == (m.SEVERITY_CRITICAL, "Preflight Fail: heading estimate not stable")
     companion.run(4.5)
-    assert companion.command(m.CMD_DO_SET_MODE, 1, m.MAIN_OFFBOARD) == m.MAV_RESULT_TEMPORARILY_REJECTED
+    # disarmed, PX4 accepts OFFBOARD with no stream, then refuses to arm until a setpoint comes
+    assert companion.command(m.CMD_DO_SET_MODE, 1, m.MAIN_OFFBOARD) == m.MAV_RESULT_ACCEPTED
+    assert companion.command(m.CMD_COMPONENT_ARM_DISARM, 1) == m.MAV_RESULT_TEMPORARILY_REJECTED
+    assert companion.command(m.CMD_DO_SET_MODE, 1, m.MAIN_AUTO, m.SUB_AUTO_LOITER) == m.MAV_RESULT_ACCEPTED
     companion.run(1.1)
     assert companion.mode() == (m.MAIN_AUTO, m.SUB_AUTO_LOITER, False)
     assert companion.command(183) == m.MAV_RESULT_UNSUPPORTED  # MAV_CMD_DO_SET_SERVO
@@ -242,9 +246,11 @@ def test_params_take_effect_int32_bytewise_and_loss_action(link: tuple[Simulated
 def test_param_list_read_and_set(link: tuple[SimulatedPx4, Companion]) -> None:
     vehicle, companion = link
     companion.conn.mav.param_request_list_send(1, 0)  # QGC addresses MAV_COMP_ID_ALL
-    companion.run(0.1)
+    companion.run(1.5)
     values = companion.of_type("PARAM_VALUE")
-    assert len(values) == len(PX4_PARAM_DEFS)
+    assert values[-1].param_id == "_HASH_CHECK" and values[-1].param_index == 0xFFFF  # as PX4 ends a list
+    values = values[:-1]
+    assert len(values) == len(PX4_PARAM_DEFS) == 888
     assert {v.param_count for v in values} == {len(PX4_PARAM_DEFS)}
     assert sorted(v.param_index for v in values) == list(range(len(PX4_PARAM_DEFS)))
     by_name = {v.param_id: v for v in values}
@@ -252,6 +258,8 @@ def test_param_list_read_and_set(link: tuple[SimulatedPx4, Companion]) -> None:
     assert by_name["COM_OF_LOSS_T"].param_type == MAV_PARAM_TYPE_REAL32
     assert by_name["COM_OBL_RC_ACT"].param_type == MAV_PARAM_TYPE_INT32
     assert wire_as_int(by_name["COM_OBL_RC_ACT"].param_value) == 0
+    assert wire_as_int(by_name["COM_LOW_BAT_ACT"].param_value) == 3  # SIH airframe's live default
+    assert by_name["RTL_RETURN_ALT"].param_value == 30.0 and "LNDMC_TRIG_TIME" not in by_name
     assert by_name["MPC_LAND_SPEED"].param_value == pytest.approx(0.7)
     assert by_name["COM_DISARM_PRFLT"].param_value == 10.0  # a 16-character name
     start = companion.clock.now()
@@ -263,12 +271,16 @@ def test_param_list_read_and_set(link: tuple[SimulatedPx4, Companion]) -> None:
     assert [(r.param_id, round(r.param_value, 3)) for r in reads] == [("MIS_TAKEOFF_ALT", 2.5), ("BAT_CRIT_THR", 0.07)]
     start = companion.clock.now()
     companion.conn.mav.param_set_send(1, 1, b"COM_OBL_RC_ACT", int_as_wire(3), MAV_PARAM_TYPE_INT32)
-    companion.conn.mav.param_set_send(1, 1, b"COM_OBL_RC_ACT", int_as_wire(42), MAV_PARAM_TYPE_INT32)  # refused
+    companion.conn.mav.param_set_send(1, 1, b"COM_OBL_RC_ACT", 4.0, MAV_PARAM_TYPE_REAL32)  # wrong type: refused
     companion.conn.mav.param_set_send(1, 1, b"COM_DISARM_PRFLT", 5.0, MAV_PARAM_TYPE_REAL32)
+    companion.conn.mav.param_set_send(1, 1, b"MPC_XY_P", int_as_wire(3), MAV_PARAM_TYPE_INT32)  # wrong type
+    companion.conn.mav.param_set_send(1, 1, b"BAT_LOW_THR", 0.9, MAV_PARAM_TYPE_REAL32)  # out of range: PX4 stores
     companion.run(0.1)
     sets = [(r.param_id, r.param_value) for r in companion.of_type("PARAM_VALUE", start)]
     assert [(n, wire_as_int(v)) for n, v in sets[:2]] == [("COM_OBL_RC_ACT", 3), ("COM_OBL_RC_ACT", 3)]
     assert sets[2] == ("COM_DISARM_PRFLT", 5.0)
+    assert sets[3][0] == "MPC_XY_P" and sets[3][1] == pytest.approx(0.95)
+    assert sets[4][0] == "BAT_LOW_THR" and sets[4][1] == pytest.approx(0.9)
     assert vehicle.model.params["COM_DISARM_PRFLT"] == 5.0
 
 
@@ -334,11 +346,11 @@ def test_hooks_pilot_battery_and_link(link: tuple[SimulatedPx4, Companion]) -> N
     assert vehicle.pilot_set_mode(m.MAIN_POSCTL)
     assert companion.run(1.5, lambda: companion.mode()[0] == m.MAIN_POSCTL)
     vehicle.set_battery(0.10)
-    assert companion.run(1.5, lambda: companion.last("BATTERY_STATUS").charge_state == m.CHARGE_STATE_LOW)
+    assert companion.run(3.0, lambda: companion.last("BATTERY_STATUS").charge_state == m.CHARGE_STATE_LOW)
     assert companion.last("BATTERY_STATUS").battery_remaining == 10
     assert companion.run(1.0, lambda: companion.last("SYS_STATUS").battery_remaining == 10)
     vehicle.set_battery(0.04)
-    assert companion.run(1.5, lambda: companion.last("BATTERY_STATUS").charge_state == m.CHARGE_STATE_EMERGENCY)
+    assert companion.run(3.0, lambda: companion.last("BATTERY_STATUS").charge_state == m.CHARGE_STATE_EMERGENCY)
     vehicle.set_link(delay_s=0.3)
     start = companion.clock.now()
     companion.conn.mav.command_long_send(1, 1, m.CMD_RUN_PREARM_CHECKS, 0, 0, 0, 0, 0, 0, 0, 0)
@@ -369,7 +381,7 @@ def test_real_time_clock_link() -> None:
     clock = RealClock()
     port = free_port()
     vehicle = SimulatedPx4(
-        f"udpin:127.0.0.1:{port}", clock=clock, model=Px4Model(prearm_delay=0.3, boot_time=clock.now())
+        f"udpin:127.0.0.1:{port}", clock=clock, model=Px4Model(prearm_delay=0.3, boot_time=clock.now(), noise=False)
     )
     vehicle.start()
     conn = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=1, source_component=191)
@@ -413,3 +425,19 @@ def test_a_descent_setpoint_holds_north_east_and_commands_down_by_velocity():
 
     mask, pos, vel, _ = setpoint_fields(Setpoint((1.0, 2.0, -0.3), velocity=(0.0, 0.0, 0.5), down_by_velocity=True))
     assert mask == 4060 and pos[:2] == (1.0, 2.0) and vel[2] == 0.5
+
+
+def test_sys_status_prearm_bit_and_no_rc_when_none_connected(clock: LockstepClock) -> None:
+    model = Px4Model(noise=False, rc_present=False, prearm_delay=1.0, boot_time=clock.now())
+    vehicle, companion = fly(clock, model=model)
+    try:
+        companion.run(0.6)
+        early = companion.last("SYS_STATUS")
+        assert early.onboard_control_sensors_present & 0x10000000
+        assert not early.onboard_control_sensors_health & 0x10000000  # pre-arm not passed yet
+        assert not early.onboard_control_sensors_present & 0x10000  # no RC receiver
+        companion.run(1.0)
+        assert companion.last("SYS_STATUS").onboard_control_sensors_health & 0x10000000
+    finally:
+        companion.close()
+        vehicle.stop()

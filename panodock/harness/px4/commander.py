@@ -6,8 +6,9 @@ PX4's Commander.cpp and failsafe framework:
 
 - arming is refused (TEMPORARILY_REJECTED, as PX4 answers any refused arm) during the pre-arm
   phase with "Preflight Fail: heading estimate not stable", and in modes one cannot arm in;
-- OFFBOARD is refused unless setpoints have streamed for more than 1 s at 2 Hz or more and the
-  stream is alive; losing it for more than COM_OF_LOSS_T while armed switches to the mode of
+- OFFBOARD is accepted when a setpoint newer than COM_OF_LOSS_T exists (one setpoint is enough,
+  as measured on PX4 SITL), and while disarmed even without any (arming then waits for the
+  signal); losing it for more than COM_OF_LOSS_T while armed switches to the mode of
   COM_OBL_RC_ACT with "Failsafe activated" (the user's mode changes: no way back by itself);
 - auto-disarm COM_DISARM_PRFLT after arming without take-off, COM_DISARM_LAND after landing;
   after a disarm the mode goes back to the last mode one can arm in (OFFBOARD after NAV_LAND);
@@ -26,8 +27,6 @@ from panodock.harness.px4.modes import FlightMode, StatusText
 from panodock.harness.px4.params import Px4ParamSet
 
 REFUSED = m.MAV_RESULT_TEMPORARILY_REJECTED  # what PX4 answers a refused arm/disarm/mode change
-STREAM_MAX_GAP_S = 0.5  # setpoints at >= 2 Hz ...
-STREAM_MIN_AGE_S = 1.0  # ... for more than 1 s before OFFBOARD is accepted
 QGC_COMPONENT = 190  # PX4 explains a refused mode change only to MAV_COMP_ID_MISSIONPLANNER
 
 _OFFBOARD_LOSS_MODES = {0: m.POSCTL, 1: m.ALTCTL, 2: m.STABILIZED, 3: m.AUTO_RTL, 4: m.AUTO_LAND, 5: m.AUTO_LOITER}
@@ -77,11 +76,13 @@ class Px4Commander:
         self.warning = m.CHARGE_STATE_OK
         self._mode_after_disarm = m.AUTO_LOITER
         self._armed_at = 0.0
+        self.armed_at: float | None = None  # last arming and take-off (FLIGHT_INFORMATION)
+        self.takeoff_at: float | None = None
+        self.mission_valid: Callable[[], bool] = lambda: False
         self._taken_off = False
         self._landed_since: float | None = None
         self._warning_at_arming = m.CHARGE_STATE_OK
         self._sp_last: float | None = None
-        self._sp_streak_start = 0.0
         self._texts: list[StatusText] = []
 
     # ------------------------------------------------------------------ queries
@@ -94,16 +95,11 @@ class Px4Commander:
 
     def note_setpoint(self, now: float) -> None:
         """A valid offboard setpoint arrived at ``now``."""
-        if self._sp_last is None or now - self._sp_last > STREAM_MAX_GAP_S:
-            self._sp_streak_start = now
         self._sp_last = now
 
     def offboard_stream_ok(self, now: float) -> bool:
-        """May OFFBOARD be entered now (stream > 1 s old, >= 2 Hz, still alive)?"""
-        if self._sp_last is None:
-            return False
-        alive = now - self._sp_last <= min(STREAM_MAX_GAP_S, self.params["COM_OF_LOSS_T"])
-        return alive and now - self._sp_streak_start > STREAM_MIN_AGE_S
+        """May OFFBOARD be entered now? A setpoint within COM_OF_LOSS_T, or disarmed (as PX4)."""
+        return self.offboard_signal(now) or not self.armed
 
     def offboard_signal(self, now: float) -> bool:
         """PX4's offboard signal: a setpoint within the last COM_OF_LOSS_T."""
@@ -185,7 +181,7 @@ class Px4Commander:
             return "Arming denied: no offboard signal"
         if self.mode in m.MANUAL_CONTROL_MODES and not self.rc_present:
             return "Arming denied: no manual control input"
-        if self.mode == m.AUTO_MISSION:
+        if self.mode == m.AUTO_MISSION and not self.mission_valid():
             return "Arming denied: no valid mission"
         return None
 
@@ -193,7 +189,8 @@ class Px4Commander:
         self.armed = True
         self.failsafe = False
         self.home = vehicle.position
-        self._armed_at = now
+        self._armed_at = self.armed_at = now
+        self.takeoff_at = None
         self._taken_off = False
         self._landed_since = None
         self._warning_at_arming = self.warning
@@ -265,7 +262,23 @@ class Px4Commander:
             return self.offboard_stream_ok(now)
         if mode in m.MANUAL_CONTROL_MODES:
             return self.rc_present
-        return mode != m.AUTO_MISSION  # no mission is ever uploaded
+        return mode != m.AUTO_MISSION or self.mission_valid()
+
+    def request_mode(self, now: float, mode: FlightMode, texts: list[StatusText], source: int) -> int:
+        """A mode change asked for by a command (MAV_RESULT; refusals explained as PX4 does)."""
+        return self._cmd_mode(now, mode, None, texts, source)
+
+    def arm_for_mission(self, now: float, vehicle: VehicleSnapshot, texts: list[StatusText]) -> bool:
+        """MISSION_START arms the vehicle (True when armed)."""
+        if self.armed:
+            return True
+        reason = self._arming_blocker(now, vehicle)
+        if reason is not None:
+            texts.append(_text(m.SEVERITY_CRITICAL, reason))
+            return False
+        self._arm(now, vehicle)
+        texts.append(_text(m.SEVERITY_INFO, "Armed by external command"))
+        return True
 
     def _change_mode(self, mode: FlightMode) -> None:
         """A user (command or pilot) mode change: it also ends an active failsafe."""
@@ -294,6 +307,7 @@ class Px4Commander:
         if was_landed and not vehicle.landed:
             self._texts.append(_text(m.SEVERITY_INFO, "Takeoff detected"))
             self._taken_off = True
+            self.takeoff_at = t
             self.home = vehicle.position
         elif not was_landed and vehicle.landed:
             self._texts.append(_text(m.SEVERITY_INFO, "Landing detected"))

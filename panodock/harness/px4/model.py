@@ -10,50 +10,28 @@ Monte Carlo harness can run it directly.
 
 from __future__ import annotations
 
-import math
 import random
+import time
 from collections.abc import Mapping, Sequence
 
+from panodock.harness.px4 import geo
 from panodock.harness.px4 import modes as m
+from panodock.harness.px4 import nav_commands
 from panodock.harness.px4.battery import BatteryModel, charge_state
 from panodock.harness.px4.commander import Px4Commander, VehicleSnapshot
-from panodock.harness.px4.dynamics import (
-    NAN,
-    ControlGains,
-    MotionLimits,
-    MotionSetpoint,
-    PointMassBody,
-    TakeoffRamp,
-    Vec3,
-    WindConfig,
-    WindModel,
-    acceleration_command,
-    velocity_command,
-    wrap_pi,
-)
+from panodock.harness.px4.dynamics import MotionSetpoint, PointMassBody, Vec3, WindConfig, WindModel
 from panodock.harness.px4.estimator import EstimatorNoise, PositionEstimator
+from panodock.harness.px4.flight_control import IDLE_THRUST, FlightControl
 from panodock.harness.px4.land_detector import LandDetector
+from panodock.harness.px4.mission import MissionStore
 from panodock.harness.px4.modes import FlightMode, StatusText
 from panodock.harness.px4.navigator import NavOutput, Px4Navigator
+from panodock.harness.px4.offboard import MAV_FRAME_LOCAL_NED, offboard_setpoint
 from panodock.harness.px4.params import Px4ParamSet
 
-YAW_P = 2.8  # 1/s
 DEFAULT_HOME_GLOBAL = (47.397742, 8.545594, 488.0)  # PX4 SITL's default origin (lat, lon, AMSL m)
-EARTH_RADIUS_M = 6378137.0
-MAV_FRAME_LOCAL_NED = 1
-TYPE_MASK_FORCE = 512
-TYPE_MASK_YAW = 1024
-TYPE_MASK_YAW_RATE = 2048
-TAKEOFF_TRIGGER_HEIGHT = 0.2  # m above the vehicle (PX4 FlightTask::_checkTakeoff)
-TAKEOFF_TRIGGER_CLIMB = 0.3  # m/s upwards
-
-
-def _masked(values: Sequence[float], mask: int, first_bit: int) -> Vec3:
-    out = []
-    for i, v in enumerate(values):
-        v = float(v)
-        out.append(NAN if (mask & (first_bit << i)) or not math.isfinite(v) else v)
-    return (out[0], out[1], out[2])
+EARTH_RADIUS_M = geo.EARTH_RADIUS_M
+HOLD_LIFTOFF_M = 0.5  # Hold entered armed on the ground but not detected landed: PX4 lifts 0.2-1 m
 
 
 class Px4Model:
@@ -64,8 +42,9 @@ class Px4Model:
     params
         PX4 parameter overrides (names of :mod:`panodock.harness.px4.params`).
     seed, noise
-        With ``noise`` the position estimate drifts and jitters (seeded by ``seed``); an
-        :class:`EstimatorNoise` gives the magnitudes.
+        The position estimate drifts and jitters (seeded by ``seed``) as PX4 SITL's does
+        (:data:`~panodock.harness.px4.estimator.SIH_NOISE`, the default); an
+        :class:`EstimatorNoise` gives other magnitudes; ``noise=False``: the exact truth.
     wind
         Wind and gusts on the body (:class:`WindConfig`), seeded by ``seed``; None: still air.
     boot_time
@@ -81,6 +60,10 @@ class Px4Model:
         and a Position/Altitude/Stabilized offboard-loss failsafe falls back to NAV_RCL_ACT.
     home_global
         Latitude, longitude (deg) and AMSL altitude (m) of the local origin.
+    land_requires_descent
+        PX4's land detector rule (default): a landing is detected only while a descent is
+        commanded (velocity setpoint down >= 1.1 x LNDMC_Z_VEL_MAX, as AUTO.LAND does) and the
+        thrust is low; False: on the ground and slow is enough (the earlier, laxer rule).
     """
 
     def __init__(
@@ -88,7 +71,7 @@ class Px4Model:
         params: Mapping[str, float] | None = None,
         *,
         seed: int = 0,
-        noise: bool | EstimatorNoise = False,
+        noise: bool | EstimatorNoise = True,
         wind: WindConfig | None = None,
         boot_time: float = 0.0,
         prearm_delay: float = 4.0,
@@ -96,27 +79,34 @@ class Px4Model:
         battery_flight_time_s: float = 1200.0,
         rc_present: bool = True,
         home_global: tuple[float, float, float] = DEFAULT_HOME_GLOBAL,
+        land_requires_descent: bool = True,
     ) -> None:
         if not 0.0 < physics_dt <= 0.1:
             raise ValueError(f"physics_dt must be in (0, 0.1] s, got {physics_dt}")
         if not prearm_delay >= 0.0:
             raise ValueError(f"prearm_delay must be >= 0, got {prearm_delay}")
+        self._options = dict(seed=seed, noise=noise, wind=wind, prearm_delay=prearm_delay, physics_dt=physics_dt,
+                             battery_flight_time_s=battery_flight_time_s, rc_present=rc_present,
+                             home_global=home_global, land_requires_descent=land_requires_descent)
         self.params = Px4ParamSet(params)
+        self.unix_boot_time = time.time()  # SYSTEM_TIME / FLIGHT_INFORMATION (PX4 SITL sends wall time)
+        self.flight_uuid = random.Random(f"uuid-{seed}").getrandbits(63)
+        self.mission = MissionStore()
         self.physics_dt = float(physics_dt)
         self.home_global = home_global
         self._body = PointMassBody(wind=None if wind is None else WindModel(wind, random.Random(f"wind-{seed}")))
         self._est = PositionEstimator(random.Random(seed) if noise else None,
                                       noise if isinstance(noise, EstimatorNoise) else None)
         self._battery = BatteryModel(flight_time_s=battery_flight_time_s)
-        self._land = LandDetector()
-        self._ramp = TakeoffRamp()
-        self._nav = Px4Navigator()
+        self._land = LandDetector(requires_descent=land_requires_descent)
+        self._control = FlightControl()
+        self._nav = Px4Navigator(self.mission, self.global_to_local)
+        self._thrust = 0.0
         self._boot_time = float(boot_time)
         self._time = float(boot_time)
         self._offboard: MotionSetpoint | None = None
         self._last_nav: NavOutput | None = None
-        self._gains_version = -1
-        self._gains = ControlGains()
+        self._commander_ready = False
         self._commander = Px4Commander(
             self.params,
             enter_mode=self._enter_mode,
@@ -125,6 +115,8 @@ class Px4Model:
             rc_present=bool(rc_present),
             home_alt_amsl=home_global[2],
         )
+        self._commander.mission_valid = lambda: self.mission.valid
+        self._commander_ready = True
         self._enter_mode(m.AUTO_LOITER, None, None)
 
     # ------------------------------------------------------------------ state (read-only)
@@ -175,7 +167,7 @@ class Px4Model:
         if self._land.landed:
             return m.LANDED_STATE_ON_GROUND
         out = self._last_nav
-        if self._ramp.ramping or (out is not None and out.taking_off):
+        if out is not None and out.taking_off:
             return m.LANDED_STATE_TAKEOFF
         if out is not None and out.landing:
             return m.LANDED_STATE_LANDING
@@ -229,6 +221,11 @@ class Px4Model:
         """MAV_BATTERY_CHARGE_STATE (escalates only, while armed)."""
         return self._commander.warning
 
+    @property
+    def rc_present(self) -> bool:
+        """Whether an RC (a safety pilot) is connected."""
+        return self._commander.rc_present
+
     def in_prearm(self, now: float) -> bool:
         return self._commander.in_prearm(now)
 
@@ -241,10 +238,40 @@ class Px4Model:
 
     def local_to_global(self, ned: Vec3) -> tuple[float, float, float]:
         """Latitude, longitude (deg) and AMSL altitude (m) of a local NED point (flat earth)."""
-        lat0, lon0, alt0 = self.home_global
-        lat = lat0 + math.degrees(ned[0] / EARTH_RADIUS_M)
-        lon = lon0 + math.degrees(ned[1] / (EARTH_RADIUS_M * math.cos(math.radians(lat0))))
-        return (lat, lon, alt0 - ned[2])
+        return geo.local_to_global(self.home_global, ned)
+
+    def global_to_local(self, lat: float, lon: float, alt: float) -> Vec3:
+        """The local NED point of a latitude, longitude (deg) and AMSL altitude (m)."""
+        return geo.global_to_local(self.home_global, lat, lon, alt)
+
+    @property
+    def boot_time(self) -> float:
+        return self._boot_time
+
+    @property
+    def armed_at(self) -> float | None:
+        return self._commander.armed_at
+
+    @property
+    def takeoff_at(self) -> float | None:
+        return self._commander.takeoff_at
+
+    @property
+    def throttle(self) -> float:
+        """Collective thrust as a fraction of full thrust (VFR_HUD.throttle)."""
+        return min(1.0, self._thrust * self.params["MPC_THR_HOVER"])
+
+    def rebooted(self, now: float) -> Px4Model:
+        """A fresh vehicle booted at ``now``: the same options, the parameters as set now, and the
+        stored plans (PX4 keeps parameters and the dataman across a reboot)."""
+        new = Px4Model(boot_time=now, **self._options)  # type: ignore[arg-type]
+        for name, value in self.params.as_dict().items():
+            if new.params[name] != value:
+                new.params.set(name, value)
+        new.mission = self.mission
+        new._nav.mission.store = self.mission
+        new._commander.mission_valid = lambda: new.mission.valid
+        return new
 
     def pop_statustexts(self) -> list[StatusText]:
         """STATUSTEXTs raised by :meth:`step` and the pilot hooks since the last call."""
@@ -262,6 +289,9 @@ class Px4Model:
         if len(params7) != 7:
             raise ValueError(f"a command has 7 params, got {len(params7)}")
         p = [float(v) for v in params7]
+        handled = nav_commands.handle(self, now, int(command), p, source_component)
+        if handled is not None:
+            return handled
         return self._commander.command_long(now, int(command), p, self._snapshot(), source_component)
 
     def set_position_target(
@@ -277,17 +307,10 @@ class Px4Model:
         frame: int = MAV_FRAME_LOCAL_NED,
     ) -> bool:
         """SET_POSITION_TARGET_LOCAL_NED; False (ignored) for another frame or nothing to fly."""
-        if frame != MAV_FRAME_LOCAL_NED:
+        sp = offboard_setpoint(frame, type_mask, position, velocity, yaw, acceleration, yaw_rate)
+        if sp is None:
             return False
-        mask = int(type_mask)
-        pos = _masked(position, mask, 1)
-        vel = _masked(velocity, mask, 8)
-        acc = _masked(acceleration, mask | (0x1C0 if mask & TYPE_MASK_FORCE else 0), 64)
-        if all(v != v for v in pos + vel + acc):
-            return False
-        yaw_sp = NAN if (mask & TYPE_MASK_YAW) or not math.isfinite(yaw) else float(yaw)
-        rate_sp = NAN if (mask & TYPE_MASK_YAW_RATE) or not math.isfinite(yaw_rate) else float(yaw_rate)
-        self._offboard = MotionSetpoint(pos, vel, acc, yaw_sp, rate_sp)
+        self._offboard = sp
         self._commander.note_setpoint(now)
         return True
 
@@ -323,17 +346,14 @@ class Px4Model:
         return VehicleSnapshot(self._land.landed, self._land.maybe_landed, self._est.position, state)
 
     def _enter_mode(self, mode: FlightMode, hold_point: Vec3 | None, takeoff_z: float | None) -> None:
+        if (mode == m.AUTO_LOITER and hold_point is None and self._commander_ready and self._commander.armed
+                and not self._land.landed and self._body.position[2] > -HOLD_LIFTOFF_M):
+            x, y, z = self._est.position
+            hold_point = (x, y, z - HOLD_LIFTOFF_M)  # PX4's loiter point is not on the ground: it lifts off
         self._nav.enter(
             mode, self._est.position, self._est.velocity, self._commander.home, self.params,
             landed=self._land.landed, hold_point=hold_point, takeoff_z=takeoff_z,
         )
-
-    def _control_gains(self) -> ControlGains:
-        if self._gains_version != self.params.version:
-            p = self.params
-            self._gains = ControlGains(p["MPC_XY_P"], p["MPC_Z_P"], p["MPC_XY_VEL_P_ACC"], p["MPC_Z_VEL_P_ACC"])
-            self._gains_version = p.version
-        return self._gains
 
     def _substep(self, t: float, dt: float) -> None:
         p, cmdr, body = self.params, self._commander, self._body
@@ -342,47 +362,28 @@ class Px4Model:
         if out.takeoff_done and cmdr.armed and not self._land.landed:
             cmdr.takeoff_finished(self._nav.takeoff_hold_point)
             out = self._nav.update(dt, pos, cmdr.home, p, self._offboard)
+        if out.return_to_launch and cmdr.armed:
+            cmdr.request_mode(t, m.AUTO_RTL, [], 0)
+            out = self._nav.update(dt, pos, cmdr.home, p, self._offboard)
         self._last_nav = out
-        sp = out.setpoint
-        want_takeoff = self._land.landed and (
-            (sp.position[2] == sp.position[2] and sp.position[2] < pos[2] - TAKEOFF_TRIGGER_HEIGHT)
-            or (sp.velocity[2] == sp.velocity[2] and sp.velocity[2] < -TAKEOFF_TRIGGER_CLIMB)
+        accel, yaw_rate, load = self._control.update(
+            dt, p, out, armed=cmdr.armed, landed=self._land.landed, on_ground=body.on_ground, pos=pos, vel=vel,
+            yaw=body.yaw,
         )
-        self._ramp.update(dt, cmdr.armed, self._land.landed, want_takeoff, p["COM_SPOOLUP_TIME"], p["MPC_TKO_RAMP_T"])
-        accel: Vec3 | None
-        if not cmdr.armed:
-            accel, yaw_rate, load = None, 0.0, 0.0
-        elif self._ramp.grounded and body.on_ground:
-            accel, yaw_rate, load = (0.0, 0.0, 0.0), 0.0, 0.1  # motors idling
-        else:
-            gains, lim = self._control_gains(), out.limits
-            up = self._ramp.climb_limit(lim.up_speed, gains.z_vel_p)
-            if up != lim.up_speed:
-                lim = MotionLimits(lim.xy_speed, up, lim.down_speed, lim.acc_hor, lim.acc_up, lim.acc_down)
-            accel = acceleration_command(vel, velocity_command(pos, sp, gains, lim), sp.acceleration, gains, lim)
-            yaw_rate, load = self._yaw_rate_command(sp), -1.0
+        thrust = self._thrust = load
         body.step(dt, accel, yaw_rate)
-        self._est.update(dt, body.position, body.velocity)
-        self._battery.drain(dt, body.thrust_ratio() if load < 0.0 else load)
+        self._est.update(dt, body.position, body.velocity, on_ground=body.on_ground)
+        self._battery.drain(dt, body.thrust_ratio() if accel is not None and load > IDLE_THRUST else load)
         was_landed = self._land.landed
         self._land.update(
             dt,
             armed=cmdr.armed,
             on_ground=body.on_ground,
-            taking_off=self._ramp.ramping,
+            thrust=thrust,
             velocity=self._est.velocity,
-            trigger_time=p["LNDMC_TRIG_TIME"],
+            velocity_setpoint_z=out.setpoint.velocity[2],
+            taking_off=self._control.ramp.ramping,
             z_vel_max=p["LNDMC_Z_VEL_MAX"],
             xy_vel_max=p["LNDMC_XY_VEL_MAX"],
         )
         cmdr.update(t, self._snapshot(), was_landed)
-
-    def _yaw_rate_command(self, sp: MotionSetpoint) -> float:
-        max_rate = math.radians(self.params["MPC_YAWRAUTO_MAX"])
-        if sp.yaw == sp.yaw:
-            rate = YAW_P * wrap_pi(sp.yaw - self._body.yaw)
-        elif sp.yaw_rate == sp.yaw_rate:
-            rate = sp.yaw_rate
-        else:
-            return 0.0
-        return max(-max_rate, min(max_rate, rate))
