@@ -7,6 +7,7 @@ table to ``docs/px4_differential.md``.
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
@@ -19,6 +20,8 @@ INSTANCE = 5  # ports 14545/18575/19415: clear of the instances other tests use
 
 
 def _real_px4_or_skip() -> None:
+    if os.environ.get("PANODOCK_FCU") != "px4-sitl":
+        pytest.skip("the differential suite flies real PX4 in real time: run it with PANODOCK_FCU=px4-sitl")
     try:
         px4_sitl.find_px4_sitl()
     except px4_sitl.Px4SitlMissing as exc:

@@ -158,3 +158,16 @@ def test_a_px4_armed_or_in_the_air_is_never_flown_from():
     assert "in the air" in at_rest_problem(GcsView(1.0, False, 4, 3, 2))
     assert "no PX4 heartbeat" in at_rest_problem(GcsView(None, False, 0, 0, 0))
     assert issubclass(Px4NotAtRest, CliError)
+
+
+def test_the_scripted_client_leaves_the_process_dialect_alone():
+    """mavutil.mavlink_connection(dialect=...) switches the dialect for the whole process: after the
+    differential client connected, every later link would drop the pad's messages as unknown."""
+    from pymavlink import mavutil
+
+    import panodock.dialect  # noqa: F401  (the project's dialect, common.xml included)
+
+    before = mavutil.mavlink.__name__
+    client = diff._Client("udpin:127.0.0.1:0", lambda: None, diff.Timeline(vehicle="x"))
+    client.conn.close()
+    assert mavutil.mavlink.__name__ == before == "panodock.dialect.panodock"

@@ -66,8 +66,9 @@ def _p95(values: list[float]) -> float | None:
 
 class _Client:
     def __init__(self, url: str, truth: Truth, timeline: Timeline) -> None:
-        self.conn = mavutil.mavlink_connection(url, source_system=245, source_component=COMPANION_COMPID,
-                                               dialect="common")
+        # no dialect= here: mavutil.set_dialect would switch the whole process's dialect, and every
+        # later connection in it would stop understanding the pad's messages
+        self.conn = mavutil.mavlink_connection(url, source_system=245, source_component=COMPANION_COMPID)
         self.truth, self.tl = truth, timeline
         self.t0 = 0.0
         self.armed = False
