@@ -38,11 +38,17 @@ PARAM_FIELDS: Mapping[str, str] = {
     "PDA_OFFB_RETRY": "offboard_retries",
     "PDA_OFFB_BACKOFF": "offboard_backoff_s",
     "PDA_CMD_TMO": "command_timeout_s",
+    "PDA_TKO_CLEAR": "takeoff_clear_s",
+    "PDA_TKO_WAIT": "takeoff_wait_s",
+    "PDA_TKO_HORIZON": "takeoff_horizon_s",
+    "PDA_ACC_K": "accuracy_k",
+    "PDA_ACC_DEF": "default_accuracy",
+    "PDA_REPLAN_MAX": "replan_max",
 }
 """Parameter name -> the field it sets one to one (``retreat_offset`` is PDA_RETREAT_N, PDA_RETREAT_E)."""
 
 RETREAT_OFFSET_PARAMS = ("PDA_RETREAT_N", "PDA_RETREAT_E")
-_INTEGER_PARAMS = frozenset({"PDA_UNK_LOWBAT", "PDA_OFFB_RETRY"})
+_INTEGER_PARAMS = frozenset({"PDA_UNK_LOWBAT", "PDA_OFFB_RETRY", "PDA_REPLAN_MAX"})
 _PARAM_NAME = re.compile(r"PDA_[A-Z0-9_]+")
 
 
@@ -59,6 +65,9 @@ class MissionConfig:
     ``below_ground_m``, how far below the ground the final descent setpoint goes, so PX4's land
     detector fires; ``replan_interval_s``, the least time between two landing-spot solves;
     ``danger_threshold``, the paper variant's danger-message count (300 = 15 s at 20 Hz).
+    ``takeoff_*``: the pre-arm people check (clear dwell, bounded wait, prediction horizon).
+    ``accuracy_k`` times PX4's reported horizontal accuracy (``default_accuracy`` while none is
+    reported) is added to every landing margin; ``replan_max`` caps the emergency re-plans.
     """
 
     r_scan: float
@@ -79,6 +88,12 @@ class MissionConfig:
     offboard_retries: int
     offboard_backoff_s: float
     command_timeout_s: float
+    takeoff_clear_s: float
+    takeoff_wait_s: float
+    takeoff_horizon_s: float
+    accuracy_k: float
+    default_accuracy: float
+    replan_max: int
     pad_position: Point3 | None
     waypoints: tuple[Point3, ...] = ()
     stream_warmup_s: float = 1.2
@@ -106,9 +121,10 @@ class MissionConfig:
     def __post_init__(self) -> None:
         for name in ("r_scan", "r_search", "hover_timeout_s", "takeoff_alt", "prelanding_alt", "retreat_alt",
                      "waypoint_radius", "descent_speed", "offboard_backoff_s", "command_timeout_s",
-                     "below_ground_m", "replan_interval_s"):
+                     "below_ground_m", "replan_interval_s", "takeoff_wait_s"):
             set_field(self, name, positive(getattr(self, name), f"MissionConfig.{name}"))
-        for name in ("r_danger", "danger_margin", "alpha", "clear_dwell_s", "stream_warmup_s"):
+        for name in ("r_danger", "danger_margin", "alpha", "clear_dwell_s", "stream_warmup_s", "takeoff_clear_s",
+                     "takeoff_horizon_s", "accuracy_k", "default_accuracy"):
             set_field(self, name, non_negative(getattr(self, name), f"MissionConfig.{name}"))
         set_field(self, "retreat_offset", vector(self.retreat_offset, 2, "MissionConfig.retreat_offset"))
         try:
@@ -130,6 +146,8 @@ class MissionConfig:
             )
         if integer(self.offboard_retries, "MissionConfig.offboard_retries") < 0:
             raise ValueError(f"MissionConfig.offboard_retries must be >= 0, got {self.offboard_retries}")
+        if integer(self.replan_max, "MissionConfig.replan_max") < 0:
+            raise ValueError(f"MissionConfig.replan_max must be >= 0, got {self.replan_max}")
         if integer(self.danger_threshold, "MissionConfig.danger_threshold") < 1:
             raise ValueError(f"MissionConfig.danger_threshold must be >= 1, got {self.danger_threshold}")
         problems = cross_parameter_problems(self.parameter_values())

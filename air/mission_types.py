@@ -40,7 +40,9 @@ class VehicleSnapshot:
     AUTO sub 6 = LAND). ``landed_state`` is MAV_LANDED_STATE (0 undefined, 1 on ground, 2 in air,
     3 take-off, 4 landing). ``position``/``velocity`` are local NED metres and metres per second.
     ``battery_remaining`` is a fraction 0..1 (None: unknown); ``battery_low`` is PX4's own verdict
-    (charge_state LOW or worse).
+    (charge_state LOW or worse). ``horizontal_accuracy`` / ``vertical_accuracy`` are PX4's reported
+    position accuracy (metres, ESTIMATOR_STATUS pos_horiz/vert_accuracy, else GPS_RAW_INT h_acc/v_acc
+    or eph/epv); None: not reported.
     """
 
     t: float
@@ -53,9 +55,14 @@ class VehicleSnapshot:
     velocity: tuple[float, float, float] | None
     battery_remaining: float | None
     battery_low: bool = False
+    horizontal_accuracy: float | None = None
+    vertical_accuracy: float | None = None
 
     def __post_init__(self) -> None:
         _set(self, "t", _finite(self.t, "VehicleSnapshot.t"))
+        for name in ("horizontal_accuracy", "vertical_accuracy"):
+            if getattr(self, name) is not None:
+                _set(self, name, _non_negative(getattr(self, name), f"VehicleSnapshot.{name}"))
         _integer(self.main_mode, "VehicleSnapshot.main_mode")
         _integer(self.sub_mode, "VehicleSnapshot.sub_mode")
         if _integer(self.landed_state, "VehicleSnapshot.landed_state") not in range(5):

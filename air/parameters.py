@@ -55,6 +55,22 @@ AIR_PARAMS = ParamTable("air", "PDA_", [
     P("PDA_OFFB_RETRY", "int32", 5, 0, 50, "", "Times to retry a refused OFFBOARD request before aborting."),
     P("PDA_OFFB_BACKOFF", "float", 1.0, 0.1, 30.0, "s", "First wait before retrying OFFBOARD (doubles each time)."),
     P("PDA_CMD_TMO", "float", 1.5, 0.2, 10.0, "s", "Time to wait for a COMMAND_ACK."),
+    P("PDA_TKO_CLEAR", "float", 3.0, 0.0, 60.0, "s",
+      "Before arming, nobody within PDA_R_SCAN plus PDA_R_MARGIN of the pad (nor heading there) for this long "
+      "(fresh feed throughout); longer than an occlusion burst."),
+    P("PDA_TKO_WAIT", "float", 45.0, 1.0, 3600.0, "s",
+      "How long to wait on the ground, disarmed, for the take-off zone to clear before refusing to fly."),
+    P("PDA_TKO_HORIZON", "float", 4.0, 0.0, 30.0, "s",
+      "Before arming, a tracked person whose straight path comes within the take-off zone this soon "
+      "counts as in it (arming to clearing the props' height)."),
+    P("PDA_ACC_K", "float", 2.0, 0.0, 5.0, "",
+      "Multiple k of PX4's reported horizontal position accuracy added to every landing margin: the spot "
+      "keeps PDA_R_DANGER + PDA_R_MARGIN + k * accuracy from people, the pad descent as much."),
+    P("PDA_ACC_DEF", "float", 1.0, 0.0, 10.0, "m",
+      "Horizontal position accuracy assumed while PX4 reports none (ESTIMATOR_STATUS, GPS_RAW_INT)."),
+    P("PDA_REPLAN_MAX", "int32", 3, 0, 50, "",
+      "Emergency-spot re-plans allowed in one approach (someone at the spot or under the vehicle); then the "
+      "vehicle holds at the safe height until the zone clears."),
     P("PDA_SYSID", "int32", 1, 1, 255, "", "MAVLink system id of the vehicle (same as PX4's MAV_SYS_ID)."),
 ])
 

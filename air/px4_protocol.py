@@ -8,6 +8,7 @@ PX4's telemetry values become a :class:`VehicleSnapshot` by these rules.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from air.mission_types import CommandKind, State, VehicleSnapshot
@@ -68,16 +69,27 @@ def command_result(command: int, result: int) -> CommandResult:
 
 def vehicle_snapshot(t: float, *, connected: bool, armed: bool, main_mode: int, sub_mode: int, landed_state: int,
                      position: tuple[float, float, float] | None, velocity: tuple[float, float, float] | None,
-                     battery_remaining: float | None, battery_low: bool) -> VehicleSnapshot:
+                     battery_remaining: float | None, battery_low: bool,
+                     horizontal_accuracy: float | None = None,
+                     vertical_accuracy: float | None = None) -> VehicleSnapshot:
     """PX4's telemetry values as the FSM sees them: a landed state that is not a MAV_LANDED_STATE
-    counts as undefined, the remaining battery is a fraction in [0, 1] (None: not reported)."""
+    counts as undefined, the remaining battery is a fraction in [0, 1] (None: not reported), an
+    accuracy that is not a finite non-negative number is not reported."""
     if landed_state not in _LANDED_STATES:
         landed_state = LANDED_STATE_UNDEFINED
     if battery_remaining is not None:
         battery_remaining = min(max(battery_remaining, 0.0), 1.0)
     return VehicleSnapshot(t=t, connected=connected, armed=armed, main_mode=main_mode, sub_mode=sub_mode,
                            landed_state=landed_state, position=position, velocity=velocity,
-                           battery_remaining=battery_remaining, battery_low=battery_low)
+                           battery_remaining=battery_remaining, battery_low=battery_low,
+                           horizontal_accuracy=_accuracy(horizontal_accuracy),
+                           vertical_accuracy=_accuracy(vertical_accuracy))
+
+
+def _accuracy(value: float | None) -> float | None:
+    if value is None or not math.isfinite(value) or value < 0:
+        return None
+    return float(value)
 
 
 def mission_state_code(state: State) -> int:

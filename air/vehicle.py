@@ -25,7 +25,11 @@ PX4_STREAMS_HZ = {
     mavlink.MAVLINK_MSG_ID_BATTERY_STATUS: 2.0,
     mavlink.MAVLINK_MSG_ID_SYS_STATUS: 2.0,
     mavlink.MAVLINK_MSG_ID_HOME_POSITION: 0.5,
+    mavlink.MAVLINK_MSG_ID_ESTIMATOR_STATUS: 2.0,
+    mavlink.MAVLINK_MSG_ID_GPS_RAW_INT: 2.0,
 }
+ACCURACY_STALE_S = 3.0  # an accuracy older than this is not reported (the mission assumes its default)
+_UINT16_MAX = 0xFFFF
 # SET_POSITION_TARGET_LOCAL_NED type_mask bits that say "ignore"
 _IGNORE_POS, _IGNORE_VEL, _IGNORE_ACC = 0x7, 0x38, 0x1C0
 _IGNORE_YAW, _IGNORE_YAW_RATE = 0x400, 0x800
@@ -95,6 +99,9 @@ class Px4Vehicle:
         self.battery_remaining: float | None = None
         self.battery_low = False
         self.home: tuple[float, float, float] | None = None
+        # (horizontal m, vertical m, time) from ESTIMATOR_STATUS, and from GPS_RAW_INT as the fallback
+        self._estimator_accuracy: tuple[float | None, float | None, float] | None = None
+        self._gps_accuracy: tuple[float | None, float | None, float] | None = None
         self.statustexts: list[tuple[float, int, str]] = []
         self.foreign_system = 0  # messages from another system id, ignored
 
@@ -119,10 +126,24 @@ class Px4Vehicle:
     def snapshot(self, now: float | None = None) -> VehicleSnapshot:
         now = self.clock.now() if now is None else now
         with self._lock:
+            horizontal, vertical = self.accuracy(now)
             return vehicle_snapshot(now, connected=self.connected(now), armed=self.armed,
                                     main_mode=self.main_mode, sub_mode=self.sub_mode, landed_state=self.landed_state,
                                     position=self.position, velocity=self.velocity,
-                                    battery_remaining=self.battery_remaining, battery_low=self.battery_low)
+                                    battery_remaining=self.battery_remaining, battery_low=self.battery_low,
+                                    horizontal_accuracy=horizontal, vertical_accuracy=vertical)
+
+    def accuracy(self, now: float) -> tuple[float | None, float | None]:
+        """(horizontal, vertical) position accuracy in metres: ESTIMATOR_STATUS's when fresh, else
+        GPS_RAW_INT's; None where neither is fresh (older than ``ACCURACY_STALE_S``)."""
+        out: list[float | None] = [None, None]
+        for source in (self._gps_accuracy, self._estimator_accuracy):  # the estimator's wins
+            if source is None or now - source[2] > ACCURACY_STALE_S:
+                continue
+            for i in (0, 1):
+                if source[i] is not None:
+                    out[i] = source[i]
+        return out[0], out[1]
 
     def wait_connected(self, timeout_s: float) -> bool:
         deadline = self.clock.now() + timeout_s
@@ -240,6 +261,16 @@ class Px4Vehicle:
             self.battery_remaining = min(msg.battery_remaining, 100) / 100.0
         self.battery_low = battery_low(msg.charge_state)
 
+    def _on_estimator_status(self, msg, now: float) -> None:
+        self._estimator_accuracy = (_metres(msg.pos_horiz_accuracy), _metres(msg.pos_vert_accuracy), now)
+
+    def _on_gps_raw_int(self, msg, now: float) -> None:
+        # h_acc / v_acc (mm, MAVLink 2 extensions) when given; else eph / epv (cm in the older definition)
+        h_acc, v_acc = getattr(msg, "h_acc", 0) or 0, getattr(msg, "v_acc", 0) or 0
+        horizontal = h_acc / 1000.0 if h_acc > 0 else (msg.eph / 100.0 if msg.eph != _UINT16_MAX else None)
+        vertical = v_acc / 1000.0 if v_acc > 0 else (msg.epv / 100.0 if msg.epv != _UINT16_MAX else None)
+        self._gps_accuracy = (horizontal, vertical, now)
+
     def _on_home_position(self, msg, now: float) -> None:
         self.home = (msg.x, msg.y, msg.z)
 
@@ -261,6 +292,11 @@ class Px4Vehicle:
         if msg.get_srcComponent() != self.target_component:
             return
         self._px4_params[decode_param_id(msg.param_id)] = decode_value(msg.param_value, msg.param_type)
+
+
+def _metres(value: float) -> float | None:
+    """An accuracy field as metres, None when not a finite non-negative number (NaN: not known)."""
+    return float(value) if value == value and 0.0 <= value < float("inf") else None
 
 
 class SetpointStreamer:

@@ -22,11 +22,13 @@ FLIGHT_SW_VERSION = (1 << 24) | (16 << 16) | (0 << 8) | 255  # v1.16.0, official
 
 MSG_HEARTBEAT = 0
 MSG_SYS_STATUS = 1
+MSG_GPS_RAW_INT = 24
 MSG_ATTITUDE = 30
 MSG_LOCAL_POSITION_NED = 32
 MSG_GLOBAL_POSITION_INT = 33
 MSG_BATTERY_STATUS = 147
 MSG_AUTOPILOT_VERSION = 148
+MSG_ESTIMATOR_STATUS = 230
 MSG_HOME_POSITION = 242
 MSG_EXTENDED_SYS_STATE = 245
 
@@ -39,6 +41,8 @@ DEFAULT_RATES_HZ: dict[int, float] = {
     MSG_BATTERY_STATUS: 1.0,
     MSG_HOME_POSITION: 0.5,
     MSG_EXTENDED_SYS_STATE: 5.0,
+    MSG_ESTIMATOR_STATUS: 2.0,
+    MSG_GPS_RAW_INT: 2.0,
 }
 
 # MAV_SYS_STATUS_SENSOR: gyro, accel, mag, baro, GPS, angular rate, attitude, z/alt, xy position,
@@ -112,6 +116,39 @@ def extended_sys_state(mav: Any, model: Px4Model, now: float) -> Any:
     return mav.extended_sys_state_encode(0, model.landed_state)
 
 
+def position_accuracy(model: Px4Model) -> tuple[float, float]:
+    """(horizontal, vertical) accuracy in metres that EKF2 would report for the model's estimator
+    (pos_horiz_accuracy / pos_vert_accuracy, GPS eph / epv): the stationary error scales."""
+    est = model._est
+    horizontal = float(est.horizontal_accuracy)
+    vertical = getattr(est, "vertical_accuracy", None)
+    if vertical is None:
+        vertical = 0.0 if est._rng is None else float(est._noise.z_bias_std)
+    return horizontal, float(vertical)
+
+
+_ESTIMATOR_FLAGS = 0x1 | 0x2 | 0x4 | 0x8 | 0x10 | 0x20 | 0x100 | 0x200  # attitude, velocities, positions, pred pos
+
+
+def estimator_status(mav: Any, model: Px4Model, now: float) -> Any:
+    horizontal, vertical = position_accuracy(model)
+    return mav.estimator_status_encode(model.time_boot_ms(now) * 1000, _ESTIMATOR_FLAGS, 0.1, 0.1, 0.1, 0.1, 0.0,
+                                       0.0, horizontal, vertical)
+
+
+def gps_raw_int(mav: Any, model: Px4Model, now: float) -> Any:
+    horizontal, vertical = position_accuracy(model)
+    lat, lon, alt = model.local_to_global(model.position_ned)
+    vel = model.velocity_ned
+    speed = int(math.hypot(vel[0], vel[1]) * 100.0)
+    cog = int(math.degrees(math.atan2(vel[1], vel[0])) % 360.0 * 100.0) % 36000
+    # eph / epv in cm (the older definition), h_acc / v_acc in mm; a 3-D fix (3) with 12 satellites
+    return mav.gps_raw_int_encode(model.time_boot_ms(now) * 1000, 3, int(lat * 1e7), int(lon * 1e7),
+                                  int(alt * 1000.0), min(int(horizontal * 100.0), UINT16_MAX - 1),
+                                  min(int(vertical * 100.0), UINT16_MAX - 1), speed, cog, 12, 0,
+                                  int(horizontal * 1000.0), int(vertical * 1000.0), 0, 0, 0)
+
+
 def autopilot_version(mav: Any, model: Px4Model, now: float) -> Any:
     return mav.autopilot_version_encode(
         _CAPABILITIES, FLIGHT_SW_VERSION, FLIGHT_SW_VERSION, 0, 0,
@@ -129,6 +166,8 @@ ENCODERS: dict[int, Callable[[Any, Px4Model, float], Any]] = {
     MSG_AUTOPILOT_VERSION: autopilot_version,
     MSG_HOME_POSITION: home_position,
     MSG_EXTENDED_SYS_STATE: extended_sys_state,
+    MSG_ESTIMATOR_STATUS: estimator_status,
+    MSG_GPS_RAW_INT: gps_raw_int,
 }
 
 

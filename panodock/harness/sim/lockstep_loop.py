@@ -30,6 +30,7 @@ from panodock.px4 import MAIN_OFFBOARD, battery_low
 from panodock.persons_codec import PadPerson, PersonsFrame, quantize_position
 from panodock.harness.sim.pad_world import PadWorld
 from panodock.harness.px4.model import Px4Model
+from panodock.harness.px4.telemetry import position_accuracy
 from panodock.harness.sim.result import SimResult, Track
 from panodock.harness.sim.safety import SafetyMonitor, SafetyRules
 from panodock.harness.sim.scenario import Scenario, px4_options
@@ -74,10 +75,12 @@ class ModelPorts:
 
     def snapshot(self, now: float):
         m = self.model
+        horizontal, vertical = position_accuracy(m)  # what ESTIMATOR_STATUS carries
         return vehicle_snapshot(now, connected=True, armed=m.armed, main_mode=m.main_mode, sub_mode=m.sub_mode,
                                 landed_state=m.landed_state, position=m.position_ned, velocity=m.velocity_ned,
                                 battery_remaining=m.battery_remaining,
-                                battery_low=battery_low(m.battery_charge_state))
+                                battery_low=battery_low(m.battery_charge_state),
+                                horizontal_accuracy=horizontal, vertical_accuracy=vertical)
 
     def submit_command(self, command: int, params: tuple[float, ...], *, timeout_s: float) -> _Answered:
         result, _ = self.model.command_long(self.t, command, command_long_params(params),
