@@ -19,9 +19,17 @@ Decisions
   (n: failed attempts so far), at most ``offboard_retries`` times after the first try.
 * INIT asks ARM only once an accepted SET_OFFBOARD ack and the OFFBOARD mode have both been seen;
   an accepted ack whose mode does not show within ``command_timeout_s`` counts as a failure.
-* "Airborne at start": landed_state 2, 3 or 4, or armed while not reported on the ground.
-  In OFFBOARD it holds there for good (HOLD, no take-off, no landing: the operator decides);
-  otherwise ABORTED without ever commanding.
+* Before ARM, the pre-arm people check (:mod:`air.takeoff_gate`): a known feed with nobody in
+  the take-off zone nor heading there, for ``takeoff_clear_s``; until then the vehicle waits on
+  the ground, disarmed (each reason logged once); after ``takeoff_wait_s`` it refuses (ABORTED on
+  the ground, cause ``takeoff_refused``).
+* "Airborne at start": landed_state 2, 3 or 4, or armed while not reported on the ground (a
+  restarted air unit). In OFFBOARD, or in AUTO.LOITER (PX4's Hold: the offboard-loss failsafe
+  the preflight asks for, COM_OBL_RC_ACT 5), with the pad's position known, it takes the flight
+  back: OFFBOARD (asked when not in it) at the safe height above where the vehicle is (HOLD,
+  climbing), then, once there, the landing logic from PRELANDING. In OFFBOARD without the pad's
+  position it holds there for good (no take-off, no landing: the operator decides). In any other
+  mode (a pilot, PX4's own RTL or LAND) ABORTED without ever commanding.
 * Pilot takeover: once OFFBOARD has been seen, the main mode other than OFFBOARD while armed is
   PILOT, except PX4's AUTO.LAND after our own LAND_HERE and anything after our own touchdown.
   Out of OFFBOARD while disarmed during INIT: ABORTED (never re-enter OFFBOARD).
@@ -59,7 +67,9 @@ from air.mission_types import (
     VehicleSnapshot,
 )
 from air.pad_geometry import PadGeometry
-from panodock.px4 import AIRBORNE_LANDED_STATES, LANDED_STATE_ON_GROUND, MAIN_OFFBOARD
+from air.takeoff_gate import GO, REFUSE, TakeoffGate
+from panodock.px4 import (AIRBORNE_LANDED_STATES, LANDED_STATE_ON_GROUND, MAIN_AUTO, MAIN_OFFBOARD,
+                          SUB_AUTO_LOITER)
 
 Logic = Callable[[VehicleSnapshot, FeedSnapshot], None]
 Aim = Callable[[VehicleSnapshot], "Setpoint | None"]
@@ -103,12 +113,16 @@ class Flight:
         self._last_setpoint: Setpoint | None = None
         self._waypoint_index = 0
         self._hold_point: Point3 | None = None
+        self._hold_resume: State | None = None
+        self._hold_settle = False
+        self._takeback = False
+        self._gate = TakeoffGate(config, self.log)
         self._logic: dict[State, Logic] = {
             State.INIT: self._logic_init,
             State.TAKEOFF: self._logic_takeoff,
             State.MISSION: self._logic_mission,
             State.LANDING: self.logic_landing,
-            State.HOLD: _ignore,  # nothing to wait for (airborne start, land refused): the operator decides
+            State.HOLD: self._logic_hold,  # a flight taken back resumes; else (land refused) the operator decides
         }
         self._aim: dict[State, Aim] = {
             State.INIT: lambda v: None if self._home is None else Setpoint(self._home),
@@ -122,6 +136,17 @@ class Flight:
     def hold_point(self) -> Point3 | None:
         """Where HOLD holds."""
         return self._hold_point
+
+    @property
+    def hold_resume(self) -> State | None:
+        """The state HOLD goes back to (None: holds for good)."""
+        return self._hold_resume
+
+    def hold_settled(self, vehicle: VehicleSnapshot) -> bool:
+        """Whether HOLD may resume: always, unless it must first reach its point (a flight taken back)."""
+        if self._hold_settle and self._hold_point is not None and self.geometry.reached(vehicle, self._hold_point):
+            self._hold_settle = False
+        return not self._hold_settle
 
     # ------------------------------------------------------------------------------------ a step
     def command_result(self, kind: CommandKind, accepted: bool, t: float, detail: str = "") -> None:
@@ -215,6 +240,9 @@ class Flight:
             return
         offboard = self.commands.slot(CommandKind.SET_OFFBOARD)
         in_offboard = vehicle.main_mode == MAIN_OFFBOARD
+        if self._takeback:
+            self._take_back(vehicle, offboard, in_offboard)
+            return
         if offboard.accepted_at is not None and in_offboard and vehicle.armed:
             self.log.go(State.TAKEOFF, "armed in OFFBOARD: taking off", "armed",
                         {"takeoff_point": r3p(self.geometry.takeoff_point()), "centre": r3p(self.geometry.centre)})
@@ -229,7 +257,41 @@ class Flight:
             elif t - self._stream_since >= cfg.stream_warmup_s and offboard.due(t):
                 self.commands.ask(CommandKind.SET_OFFBOARD, f"setpoints streamed for {t - self._stream_since:.2f} s", t)
             return
+        if not vehicle.armed:
+            verdict = self._gate.check(feed, self.geometry.require_centre())
+            if verdict == REFUSE:
+                self.log.go(State.ABORTED, f"take-off refused after waiting {cfg.takeoff_wait_s:g} s on the ground: "
+                            f"{self._gate.reason}; not flying", "takeoff_refused",
+                            {"waited_s": cfg.takeoff_wait_s, "radius_m": self._gate.radius})
+                return
+            if verdict != GO:
+                return
         self._arm(vehicle)
+
+    def _take_back(self, vehicle: VehicleSnapshot, offboard: Any, in_offboard: bool) -> None:
+        """An airborne start in OFFBOARD or PX4's Hold: OFFBOARD at the safe height, then the landing logic."""
+        cfg, t = self.config, self.log.t
+        assert self._home is not None
+        if in_offboard:
+            self._offboard_seen = True
+            self.hold(self._home, "flight taken back in OFFBOARD: climbing to the safe height and holding, then "
+                      "the landing logic", "takeback_hold", {"hold_point": r3p(self._home)},
+                      resume=State.PRELANDING, settle=True)
+            return
+        if vehicle.main_mode != MAIN_AUTO or vehicle.sub_mode != SUB_AUTO_LOITER:
+            self.log.go(State.ABORTED, f"vehicle left PX4's Hold (now {vehicle.main_mode}/{vehicle.sub_mode}) before "
+                        "the flight was taken back: someone else has control", "takeback_mode_changed",
+                        {"main_mode": vehicle.main_mode, "sub_mode": vehicle.sub_mode})
+            return
+        if offboard.accepted_at is not None and t - offboard.accepted_at >= cfg.command_timeout_s:
+            self.commands.failed(offboard, t, f"accepted but the main mode still shows {vehicle.main_mode} "
+                                 f"after {cfg.command_timeout_s:g} s")
+        if offboard.exhausted:
+            self.log.go(State.ABORTED, f"OFFBOARD refused {offboard.attempts} times while taking the flight back "
+                        f"(last: {offboard.last_detail}): PX4 keeps holding", "offboard_refused",
+                        {"attempts": offboard.attempts})
+        elif (offboard.accepted_at is None and t - self._stream_since >= cfg.stream_warmup_s and offboard.due(t)):
+            self.commands.ask(CommandKind.SET_OFFBOARD, "taking an airborne flight back from PX4's Hold", t)
 
     def _arm(self, vehicle: VehicleSnapshot) -> None:
         cfg, t = self.config, self.log.t
@@ -251,6 +313,15 @@ class Flight:
             vehicle.armed and vehicle.landed_state != LANDED_STATE_ON_GROUND)
         if airborne:
             self.geometry.locate(cfg.pad_position)
+            held = vehicle.main_mode == MAIN_AUTO and vehicle.sub_mode == SUB_AUTO_LOITER
+            if cfg.pad_position is not None and (vehicle.main_mode == MAIN_OFFBOARD or held):
+                self._takeback = True
+                self._home = self.geometry.safe_altitude(vehicle)
+                self._stream_since = self.log.t
+                self.log.note("vehicle airborne at start (the air unit restarted): taking the flight back at the "
+                              "safe height above where it is", "airborne_start_takeback",
+                              {**data, "hold_point": r3p(self._home), "centre": r3p(self.geometry.centre)})
+                return
             if vehicle.main_mode == MAIN_OFFBOARD:
                 self._offboard_seen = True
                 self._hold_point = vehicle.position
@@ -303,10 +374,20 @@ class Flight:
         return True
 
     # ------------------------------------------------------------------------ HOLD, LANDING
-    def hold(self, point: Point3, reason: str, cause: str, data: Mapping[str, Any]) -> None:
-        """HOLD at ``point``."""
+    def hold(self, point: Point3, reason: str, cause: str, data: Mapping[str, Any], *,
+             resume: State | None = None, settle: bool = False) -> None:
+        """HOLD at ``point``, back to ``resume`` when the mission says so (``settle``: only once there)."""
         self.log.go(State.HOLD, reason, cause, data)
         self._hold_point = point
+        self._hold_resume = resume
+        self._hold_settle = settle
+
+    def _logic_hold(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
+        """HOLD of the flight alone: a flight taken back resumes once at its point."""
+        if self._takeback and self._hold_resume is not None and self.hold_settled(vehicle):
+            resume, self._hold_resume = self._hold_resume, None
+            self.log.go(resume, f"at the safe height: resuming {resume.value}", "takeback_resume",
+                        {"position": r3p(vehicle.position)})
 
     def land_offboard(self, target: Point2, vehicle: VehicleSnapshot) -> None:
         """The offboard descent to ``target`` (the state is LANDING)."""
@@ -325,5 +406,6 @@ class Flight:
             slot = self.commands.slot(CommandKind.LAND_HERE)
             assert vehicle.position is not None
             self._hold_point = vehicle.position
+            self._hold_resume = None
             self.log.go(State.HOLD, f"LAND_HERE not accepted after {slot.attempts} tries ({slot.last_detail}): "
                         "holding here; PX4's own failsafes act", "land_command_refused", {"attempts": slot.attempts})

@@ -7,8 +7,11 @@ of the configuration.
 
 :meth:`LandingSpots.plan` is the mission's way of asking:
 
-* Keep ``danger_margin`` more than ``r_danger`` from every person seen (perception noise); when
-  there is no room for the margin, keep ``r_danger`` itself.
+* Keep ``r_danger`` plus a margin from every person seen: ``danger_margin`` (perception noise)
+  unless the caller gives its own (the mission adds k times PX4's reported position accuracy: the
+  vehicle lands where it is, not where it believes it is). When there is no room for the margin
+  there is no spot: a spot the vehicle cannot be sure to reach outside ``r_danger`` of everyone is
+  refused, never taken with a smaller margin.
 * The watch radius around a chosen spot (someone inside it makes the mission re-plan) is
   ``r_danger`` plus half the margin used.
 * No feasible spot: no spot; each new reason is logged once (re-solving gives the same answer
@@ -81,18 +84,18 @@ class LandingSpots:
         if reason_too:
             self._infeasible_reason = None
 
-    def plan(self, feed: FeedSnapshot) -> None:
-        """Choose a spot with every person of ``feed`` (see the module docstring)."""
+    def plan(self, feed: FeedSnapshot, *, margin: float | None = None, accuracy: float | None = None) -> None:
+        """Choose a spot with every person of ``feed`` (see the module docstring); ``margin`` beyond
+        r_danger (``danger_margin`` unless given), ``accuracy`` only for the log."""
         cfg = self._config
         persons = tuple((p.north, p.east) for p in feed.persons)
-        margin = cfg.danger_margin
+        margin = cfg.danger_margin if margin is None else margin
         solution = self.solve(persons, r_danger=cfg.r_danger + margin)
-        if margin > 0 and not solution.feasible:  # no room for the margin: keep r_danger itself
-            margin = 0.0
-            solution = self.solve(persons)
         self._watch_radius = cfg.r_danger + margin / 2
         data: dict[str, Any] = {"persons": len(persons), "reason": solution.reason, "starts": solution.starts,
                                 "margin_m": margin}
+        if accuracy is not None:
+            data["accuracy_m"] = accuracy
         if solution.feasible and solution.spot is not None:
             self._spot = (float(solution.spot[0]), float(solution.spot[1]))
             self._infeasible_reason = None
@@ -103,6 +106,7 @@ class LandingSpots:
             return
         self._spot = None
         if solution.reason != self._infeasible_reason:
-            self._log.note(f"no feasible landing spot ({solution.reason}): hovering here, re-solving at most every "
+            self._log.note(f"no feasible landing spot {margin + cfg.r_danger:.2f} m from everyone ({solution.reason}): "
+                           "hovering at the safe height, re-solving at most every "
                            f"{cfg.replan_interval_s:g} s", "spot_infeasible", data)
         self._infeasible_reason = solution.reason

@@ -1,39 +1,55 @@
 """The landing zone (pure): the mission's states between the flight and the touchdown.
 
-Xc: the pad; "in the zone": within ``r_scan`` of Xc, horizontally.
+Xc: the pad; "in the zone": within ``r_scan`` of Xc, horizontally, or within
+``r_danger + danger_margin + accuracy_k * accuracy`` of it when that is larger (accuracy: PX4's
+reported horizontal position accuracy, ``default_accuracy`` while none is reported: the vehicle
+is only known to be that near the pad); a tracked person whose straight path enters the zone
+within ``ZONE_HORIZON_S`` (about a climb out of the props' reach) counts as in it.
+The safe height: ``retreat_alt`` above the pad plus PX4's reported vertical accuracy
+(:meth:`air.pad_geometry.PadGeometry.safe_d`); every wait with people near (retreat, hover, the
+emergency's approach and hover, HOLD) is at or above it, so neither the people nor a drifting
+height estimate meet the props.
 
 PRELANDING
-    Fly to Xc at ``prelanding_alt``. Feed unknown: HOLD there (resume PRELANDING). Someone in
+    Fly to Xc at ``prelanding_alt``. Feed unknown: HOLD above Xc at the safe height (resume
+    PRELANDING). Someone in
     the zone: RETREAT, or EMERGENCY_LANDING at once when the battery is low. At the point with the
     zone clear (known feed) for ``clear_dwell_s`` in this state: LANDING on the pad.
 RETREAT / HOVER
-    Fly to Xc + ``retreat_offset`` at ``retreat_alt`` (after a vertical climb to ``prelanding_alt``
-    when coming out of a descent); HOVER on arrival. The hover timer starts on entering RETREAT,
+    Fly to Xc + ``retreat_offset`` at the safe height (after a vertical climb to it when coming out
+    of a descent); HOVER on arrival. The hover timer starts on entering RETREAT,
     i.e. when the danger was seen. Zone clear for ``clear_dwell_s``: PRELANDING. Someone in the zone
     (known feed) and the timer past ``hover_timeout_s`` or the battery low: EMERGENCY_LANDING. An
     unknown feed keeps it hovering (the timer runs; the emergency waits for a known feed).
 EMERGENCY_LANDING
-    Solve for a spot with all persons seen (:mod:`air.landing_spot`); fly to it at
-    ``prelanding_alt``, then LANDING there. No feasible spot: hover where it is (never lower than
-    ``prelanding_alt``), re-solve at most once per ``replan_interval_s`` while someone is in the
-    zone, back to PRELANDING once the zone has been clear for ``clear_dwell_s``. Someone within the
-    watch radius of the spot before the descent: re-plan. Feed unknown: HOLD (resume
-    EMERGENCY_LANDING, which re-plans).
+    Climb to the safe height first (vertically, where the vehicle is); then solve for a spot with
+    all persons seen, keeping ``r_danger + danger_margin + accuracy_k * accuracy`` from each
+    (:mod:`air.landing_spot`; no spot when that does not fit); fly to it at the safe height, then
+    LANDING there. No feasible spot: hover at the safe height, re-solve at most once per
+    ``replan_interval_s`` while someone is in the zone, back to PRELANDING once the zone has been
+    clear for ``clear_dwell_s``. Someone within the watch radius of the spot before the descent:
+    re-plan. Each re-plan (here or from the descent) counts; after ``replan_max`` of them in one
+    approach no spot is planned any more: hover at the safe height until the zone clears (holding).
+    Feed unknown: HOLD at the safe height (resume EMERGENCY_LANDING, which re-plans).
 LANDING
     Offboard descent (:mod:`air.descent`), people watched until touchdown. Pad: anyone in the zone
     aborts (RETREAT, climbing first). Emergency spot: anyone within the watch radius of it, or a
     tracked person whose velocity (fitted over the last second, :mod:`air.approach`) brings them
-    within it before touchdown, re-plans (EMERGENCY_LANDING, climbing first). Feed unknown: HOLD at
-    ``prelanding_alt`` above the target (resume PRELANDING for the pad, EMERGENCY_LANDING for a
-    spot). Once in ground contact the descent is committed: nothing aborts it.
+    within it before touchdown, re-plans (EMERGENCY_LANDING, climbing to the safe height first).
+    Feed unknown: HOLD at the safe height above the target (resume PRELANDING for the pad,
+    EMERGENCY_LANDING for a spot). Once in ground contact the descent is committed: nothing aborts it.
 HOLD
     Hold the point; the feed known again: back to the resume state. Battery low with the feed
     unknown: ``unknown_lowbat_action`` 0 keeps holding (PX4's battery failsafe acts); 1 lands on the
-    pad with PX4's land mode (LAND_HERE above the pad), but only when holding on the way to the pad
+    pad with PX4's land mode (LAND_HERE above the pad), but only when holding above the pad
     (resume PRELANDING): after people were seen (hover, emergency) a blind landing on the pad is not
     taken, PX4's failsafe acts.
 
-Holding outcome: HOLD, RETREAT/HOVER on an unknown feed, and EMERGENCY_LANDING without a feasible spot.
+A flight taken back after a restart (:mod:`air.flight`) holds at the safe height and, once there
+with a known feed, resumes PRELANDING.
+
+Holding outcome: HOLD, RETREAT/HOVER on an unknown feed, and EMERGENCY_LANDING without a feasible
+spot (or with no re-plan left).
 
 Decisions
 ---------
@@ -61,6 +77,7 @@ from air.mission_types import CommandKind, FeedSnapshot, Person, Point3, Setpoin
 from air.pad_geometry import nearest_first
 
 Zone = list[tuple[float, Person]]
+ZONE_HORIZON_S = 2.0
 
 
 class LandingZone:
@@ -77,7 +94,8 @@ class LandingZone:
         self._hover = Dwell(self._config.hover_timeout_s, strict=True)
         self._climb_leg: Point3 | None = None
         self._hover_point: Point3 | None = None
-        self._resume: State | None = None
+        self._replans = 0
+        self._withheld = False
         self._landing_on_pad = True
         self._lowbat_noted = False
         self._hover_feed_known = True
@@ -94,8 +112,8 @@ class LandingZone:
             },
             aim={
                 State.PRELANDING: lambda v: Setpoint(self._geometry.prelanding_point()),
-                State.RETREAT: lambda v: Setpoint(self._climb_leg or self._geometry.retreat_point()),
-                State.HOVER: lambda v: Setpoint(self._climb_leg or self._geometry.retreat_point()),
+                State.RETREAT: lambda v: Setpoint(self._climb_leg or self._retreat_point(v)),
+                State.HOVER: lambda v: Setpoint(self._climb_leg or self._retreat_point(v)),
                 State.EMERGENCY_LANDING: self._aim_emergency,
             },
             observe=self._observe,
@@ -112,7 +130,7 @@ class LandingZone:
         """Whether the state waits with no decision it can take (see "Holding outcome")."""
         if self._log.state in (State.RETREAT, State.HOVER):
             return not self._hover_feed_known  # hovering on an unknown feed: no decision can be taken
-        return self._log.state is State.EMERGENCY_LANDING and self.spots.spot is None
+        return self._log.state is State.EMERGENCY_LANDING and self.spots.spot is None and self._climb_leg is None
 
     def _observe(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
         if feed.known:
@@ -124,15 +142,41 @@ class LandingZone:
             self._climb_leg = None
         if new is not State.HOLD:
             self._lowbat_noted = False
+        if new is State.PRELANDING:  # a new approach: re-plans counted afresh
+            self._replans, self._withheld = 0, False
         self._hover_feed_known = True
 
     # ------------------------------------------------------------------------------ helpers
-    def _zone(self, feed: FeedSnapshot) -> Zone:
-        """Persons within r_scan of the pad, nearest first (empty when unknown)."""
+    def _accuracy(self, vehicle: VehicleSnapshot) -> float:
+        """PX4's horizontal position accuracy (m), or the assumed one while none is reported."""
+        return self._config.default_accuracy if vehicle.horizontal_accuracy is None else vehicle.horizontal_accuracy
+
+    def _margin(self, vehicle: VehicleSnapshot) -> float:
+        """What a landing keeps from people beyond r_danger: the perception margin plus k * accuracy."""
+        return self._config.danger_margin + self._config.accuracy_k * self._accuracy(vehicle)
+
+    def _zone_radius(self, vehicle: VehicleSnapshot) -> float:
+        return max(self._config.r_scan, self._config.r_danger + self._margin(vehicle))
+
+    def _zone(self, feed: FeedSnapshot, vehicle: VehicleSnapshot) -> Zone:
+        """Persons in the zone, or heading into it within ZONE_HORIZON_S, nearest first (empty when unknown)."""
         if not feed.known:
             return []
         centre = self._geometry.require_centre()
-        return [(d, p) for d, p in nearest_first(feed.persons, centre) if d <= self._config.r_scan]
+        pad, radius = (centre[0], centre[1]), self._zone_radius(vehicle)
+        zone = []
+        for d, p in nearest_first(feed.persons, centre):
+            if d > radius:
+                velocity = self._motion.velocity(p.track_id)
+                if velocity is None or closest_approach((p.north, p.east), velocity, pad, ZONE_HORIZON_S) > radius:
+                    continue
+            zone.append((d, p))
+        return zone
+
+    def _retreat_point(self, vehicle: VehicleSnapshot) -> Point3:
+        """The retreat point, at the safe height when that is higher."""
+        n, e, d = self._geometry.retreat_point()
+        return (n, e, min(d, self._geometry.safe_d(vehicle)))
 
     @staticmethod
     def _zone_data(feed: FeedSnapshot, zone: Zone) -> dict[str, Any]:
@@ -150,37 +194,57 @@ class LandingZone:
             self._climb_leg = None
 
     def _enter_hold(self, point: Point3, resume: State, reason: str, cause: str, data: dict[str, Any]) -> None:
-        self._flight.hold(point, reason, cause, {**data, "hold_point": r3p(point), "resume": resume.value})
-        self._resume = resume
+        self._flight.hold(point, reason, cause, {**data, "hold_point": r3p(point), "resume": resume.value},
+                          resume=resume)
 
     def _enter_retreat(self, vehicle: VehicleSnapshot, reason: str, cause: str, data: dict[str, Any],
                        *, climb: bool = False) -> None:
-        self._log.go(State.RETREAT, reason, cause, {**data, "retreat_point": r3p(self._geometry.retreat_point())})
+        self._log.go(State.RETREAT, reason, cause, {**data, "retreat_point": r3p(self._retreat_point(vehicle))})
         self._hover.start(self._log.t)
         if climb:
-            assert vehicle.position is not None
-            self._climb_leg = (vehicle.position[0], vehicle.position[1], self._geometry.prelanding_d())
+            self._climb_leg = self._geometry.safe_altitude(vehicle)
 
     def _enter_emergency(self, vehicle: VehicleSnapshot, feed: FeedSnapshot, reason: str, cause: str,
                          data: dict[str, Any], *, climb: bool = False) -> None:
         self._log.go(State.EMERGENCY_LANDING, reason, cause, data)
         self.spots.forget(reason_too=True)
-        self._hover_point = self._geometry.kept_altitude(vehicle)
         if climb:
-            self._hover_point = (self._hover_point[0], self._hover_point[1], self._geometry.prelanding_d())
+            self._replan_counted(data)
+        self._climb_to_safe_height(vehicle)
+        if self._may_plan():
+            self._plan(vehicle, feed)
+
+    def _climb_to_safe_height(self, vehicle: VehicleSnapshot) -> None:
+        """Hover where the vehicle is at the safe height, climbing there first when lower."""
+        self._hover_point = self._geometry.safe_altitude(vehicle)
+        assert vehicle.position is not None
+        if vehicle.position[2] > self._hover_point[2] + self._config.waypoint_radius:
             self._climb_leg = self._hover_point
-        if self.spots.due():
-            self.spots.plan(feed)
+
+    def _replan_counted(self, data: dict[str, Any]) -> None:
+        self._replans += 1
+        if self._replans > self._config.replan_max and not self._withheld:
+            self._withheld = True
+            self._log.note(f"{self._replans - 1} re-plans in this approach (at most {self._config.replan_max}): no "
+                           "more spots; holding at the safe height until the zone clears", "replans_exhausted",
+                           {**data, "replans": self._replans - 1})
+
+    def _may_plan(self) -> bool:
+        return self._climb_leg is None and not self._withheld and self.spots.due()
+
+    def _plan(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
+        self.spots.plan(feed, margin=self._margin(vehicle), accuracy=self._accuracy(vehicle))
 
     # ----------------------------------------------------------------------------- PRELANDING
     def _logic_prelanding(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
         cfg = self._config
         if not feed.known:
-            self._enter_hold(self._geometry.prelanding_point(), State.PRELANDING,
-                             f"pad feed unknown ({feed.reason}): holding at the pre-landing point, not descending",
-                             "feed_unknown", self._zone_data(feed, []))
+            centre = self._geometry.require_centre()
+            self._enter_hold((centre[0], centre[1], self._geometry.safe_d(vehicle)), State.PRELANDING,
+                             f"pad feed unknown ({feed.reason}): holding above the pad at the safe height, not "
+                             "descending", "feed_unknown", self._zone_data(feed, []))
             return
-        zone = self._zone(feed)
+        zone = self._zone(feed, vehicle)
         data = self._zone_data(feed, zone)
         if zone:
             nearest, hovered = zone[0][0], self._hover.banked
@@ -214,7 +278,7 @@ class LandingZone:
         hovered = self._hover.elapsed(t)
         assert hovered is not None
         if (self._log.state is State.RETREAT and self._climb_leg is None
-                and self._geometry.reached(vehicle, self._geometry.retreat_point())):
+                and self._geometry.reached(vehicle, self._retreat_point(vehicle))):
             self._log.go(State.HOVER, f"at the retreat point: hovering ({hovered:.2f} s since the danger was seen)",
                          "retreat_reached", {"timer_s": r3(hovered), "position": r3p(vehicle.position)})
             return
@@ -227,7 +291,7 @@ class LandingZone:
         if not feed.known:
             self._clear.hold(False, t)
             return
-        zone = self._zone(feed)
+        zone = self._zone(feed, vehicle)
         data = {**self._zone_data(feed, zone), "timer_s": r3(hovered)}
         clear_for = self._clear.hold(not zone, t)
         if not zone:
@@ -247,34 +311,37 @@ class LandingZone:
     def _logic_emergency(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
         spots = self.spots
         if not feed.known:
-            self._enter_hold(self._geometry.kept_altitude(vehicle), State.EMERGENCY_LANDING,
-                             f"pad feed unknown ({feed.reason}) during the emergency landing: holding, not descending",
-                             "feed_unknown", {**self._zone_data(feed, []), "spot": r3p(spots.spot)})
+            self._enter_hold(self._geometry.safe_altitude(vehicle), State.EMERGENCY_LANDING,
+                             f"pad feed unknown ({feed.reason}) during the emergency landing: holding at the safe "
+                             "height, not descending", "feed_unknown", {**self._zone_data(feed, []),
+                                                                        "spot": r3p(spots.spot)})
             return
         self._climbed(vehicle)
-        zone = self._zone(feed)
+        zone = self._zone(feed, vehicle)
         spot = spots.spot
         if spot is None:
             clear_for = self._clear.hold(not zone, self._log.t)
             if self._clear.enough(clear_for):
                 self._log.go(State.PRELANDING, f"zone clear for {clear_for:.2f} s while no spot was found: back to "
                              "pre-landing", "zone_clear", {**self._zone_data(feed, zone), "clear_s": r3(clear_for)})
-            elif zone and spots.due():
-                spots.plan(feed)
+            elif zone and self._may_plan():
+                self._plan(vehicle, feed)
             return
         danger = [(d, p) for d, p in nearest_first(feed.persons, spot) if d < spots.watch_radius]
         if danger:
+            data = {"spot": r3p(spot), "distance_m": r3(danger[0][0])}
             self._log.note(f"person at {danger[0][0]:.2f} m from the spot, within {spots.watch_radius:g} m: "
-                           "re-planning", "spot_unsafe", {"spot": r3p(spot), "distance_m": r3(danger[0][0])})
+                           "re-planning", "spot_unsafe", data)
             spots.forget()
-            self._hover_point = self._geometry.kept_altitude(vehicle)
-            if spots.due():
-                spots.plan(feed)
+            self._replan_counted(data)
+            self._climb_to_safe_height(vehicle)
+            if self._may_plan():
+                self._plan(vehicle, feed)
             return
-        above_spot = (spot[0], spot[1], self._geometry.prelanding_d())
+        above_spot = (spot[0], spot[1], self._geometry.safe_d(vehicle))
         if self._climb_leg is None and self._geometry.reached(vehicle, above_spot):
-            self._log.go(State.LANDING, f"above the emergency spot ({spot[0]:.2f}, {spot[1]:.2f}): descending",
-                         "spot_reached", {**self._zone_data(feed, zone), "target": r3p(spot)})
+            self._log.go(State.LANDING, f"above the emergency spot ({spot[0]:.2f}, {spot[1]:.2f}) at the safe "
+                         "height: descending", "spot_reached", {**self._zone_data(feed, zone), "target": r3p(spot)})
             self._landing_on_pad = False
             self._flight.land_offboard(spot, vehicle)
 
@@ -283,7 +350,7 @@ class LandingZone:
             return Setpoint(self._climb_leg)
         spot = self.spots.spot
         if spot is not None:
-            return Setpoint((spot[0], spot[1], self._geometry.prelanding_d()))
+            return Setpoint((spot[0], spot[1], self._geometry.safe_d(vehicle)))
         assert self._hover_point is not None
         return Setpoint(self._hover_point)
 
@@ -301,15 +368,15 @@ class LandingZone:
         assert target is not None
         if not feed.known:
             resume = State.PRELANDING if self._landing_on_pad else State.EMERGENCY_LANDING
-            self._enter_hold((target[0], target[1], self._geometry.prelanding_d()), resume,
+            self._enter_hold((target[0], target[1], self._geometry.safe_d(vehicle)), resume,
                              f"pad feed unknown ({feed.reason}) during the descent: stopping, climbing to the "
-                             "pre-landing height and holding", "feed_unknown", self._zone_data(feed, []))
+                             "safe height and holding", "feed_unknown", self._zone_data(feed, []))
             return
         if self._landing_on_pad:
-            zone = self._zone(feed)
+            zone = self._zone(feed, vehicle)
             if zone:
-                self._enter_retreat(vehicle, f"person at {zone[0][0]:.2f} m within r_scan {self._config.r_scan:g} "
-                                    "m during the descent: landing aborted, climbing back", "landing_aborted",
+                self._enter_retreat(vehicle, f"person at {zone[0][0]:.2f} m in the zone ({self._zone_radius(vehicle):g} "
+                                    "m) during the descent: landing aborted, climbing back", "landing_aborted",
                                     self._zone_data(feed, zone), climb=True)
             return
         self._watch_spot(vehicle, feed, target)
@@ -320,7 +387,7 @@ class LandingZone:
         danger = [(d, p) for d, p in nearest_first(feed.persons, target) if d < radius]
         if danger:
             self._enter_emergency(vehicle, feed, f"person at {danger[0][0]:.2f} m from the spot, within "
-                                  f"{radius:g} m, during the descent: climbing and re-planning",
+                                  f"{radius:g} m, during the descent: climbing to the safe height and re-planning",
                                   "spot_unsafe", {"spot": r3p(target), "distance_m": r3(danger[0][0])}, climb=True)
             return
         assert vehicle.position is not None
@@ -334,19 +401,19 @@ class LandingZone:
                 speed = (velocity[0] ** 2 + velocity[1] ** 2) ** 0.5
                 self._enter_emergency(vehicle, feed, f"person heading for the spot at {speed:.1f} m/s: within "
                                       f"{nearest:.2f} m of it before touchdown in {to_touchdown_s:.1f} s: climbing "
-                                      "and re-planning", "spot_approached",
+                                      "to the safe height and re-planning", "spot_approached",
                                       {"spot": r3p(target), "predicted_distance_m": r3(nearest),
                                        "speed_mps": r3(speed), "to_touchdown_s": r3(to_touchdown_s)}, climb=True)
                 return
 
     # ------------------------------------------------------------------------------------ HOLD
     def _logic_hold(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
-        resume = self._resume
-        if resume is None:
+        resume = self._flight.hold_resume
+        if resume is None or not self._flight.hold_settled(vehicle):
             return
         if feed.known:
-            self._log.go(resume, f"pad feed known again: resuming {resume.value}", "feed_known",
-                         self._zone_data(feed, self._zone(feed)))
+            self._log.go(resume, f"pad feed known: resuming {resume.value}", "feed_known",
+                         self._zone_data(feed, self._zone(feed, vehicle)))
             if resume is State.EMERGENCY_LANDING:
                 self.spots.forget()
                 self._hover_point = self._flight.hold_point
@@ -356,9 +423,11 @@ class LandingZone:
         action = self._config.unknown_lowbat_action
         data = {"battery_remaining": vehicle.battery_remaining, "battery_low": vehicle.battery_low,
                 "feed_reason": feed.reason, "action": action}
-        if action == 1 and resume is State.PRELANDING and self._flight.commands.can_ask(CommandKind.LAND_HERE):
-            # HOLD with resume PRELANDING always holds at the pre-landing point above the pad.
-            if self._geometry.reached(vehicle, self._geometry.prelanding_point()):
+        hold, centre = self._flight.hold_point, self._geometry.require_centre()
+        above_pad = hold is not None and (hold[0], hold[1]) == (centre[0], centre[1])
+        if (action == 1 and resume is State.PRELANDING and above_pad
+                and self._flight.commands.can_ask(CommandKind.LAND_HERE)):
+            if self._geometry.reached(vehicle, hold):
                 self._log.go(State.LANDING, f"battery low ({battery_text(vehicle)}) with the pad feed unknown "
                              f"({feed.reason}): landing on the pad with PX4's land mode", "battery_low_feed_unknown",
                              data)

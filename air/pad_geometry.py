@@ -79,6 +79,20 @@ class PadGeometry:
         north, east, down = vehicle.position
         return (north, east, min(down, self.prelanding_d()))
 
+    def safe_d(self, vehicle: VehicleSnapshot) -> float:
+        """D of the safe height: ``retreat_alt`` above the pad plus PX4's reported vertical accuracy
+        (``default_accuracy`` while none is reported), so a drifting height estimate cannot carry the
+        vehicle down to people's heads."""
+        vertical = vehicle.vertical_accuracy
+        return self.require_centre()[2] - self._config.retreat_alt - (
+            self._config.default_accuracy if vertical is None else vertical)
+
+    def safe_altitude(self, vehicle: VehicleSnapshot) -> Point3:
+        """Where the vehicle is, but never lower than the safe height."""
+        assert vehicle.position is not None
+        north, east, down = vehicle.position
+        return (north, east, min(down, self.safe_d(vehicle)))
+
     def reached(self, vehicle: VehicleSnapshot, point: tuple[float, ...]) -> bool:
         """Whether the vehicle is within ``waypoint_radius`` of ``point``."""
         assert vehicle.position is not None

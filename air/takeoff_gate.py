@@ -1,0 +1,92 @@
+"""The pre-arm people check (pure): nobody near the pad, nor heading there, before the motors spin.
+
+The vehicle arms and takes off beside the pad camera, so the take-off zone is the scan zone:
+within ``r_scan + danger_margin`` of the pad (the margin for perception noise). Before asking ARM:
+
+* the feed must be known (no data is not "no people");
+* nobody seen within the take-off zone, and no tracked person whose straight path (velocity fitted
+  by :class:`air.approach.MotionEstimator`) comes within it in ``takeoff_horizon_s`` (the time
+  from arming until the props are above people's heads);
+* all of that without a break for ``takeoff_clear_s`` (longer than an occlusion burst, so a
+  person hidden for a moment is not taken for gone).
+
+Until then the vehicle waits on the ground, disarmed; each new reason to wait is logged once. After
+``takeoff_wait_s`` of waiting (from the first step in INIT) it refuses to fly.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from air.approach import MotionEstimator, closest_approach
+from air.dwell import Dwell
+from air.mission_config import MissionConfig
+from air.mission_log import MissionLog, r3
+from air.mission_types import FeedSnapshot, Point3
+from air.pad_geometry import nearest_first
+
+GO, WAIT, REFUSE = "go", "wait", "refuse"
+
+
+class TakeoffGate:
+    """Whether arming may be asked now (see the module docstring)."""
+
+    def __init__(self, config: MissionConfig, log: MissionLog) -> None:
+        self._config = config
+        self._log = log
+        self._motion = MotionEstimator()
+        self._clear = Dwell(config.takeoff_clear_s)
+        self._since: float | None = None
+        self._last_cause: str | None = None
+        self.reason = ""
+
+    @property
+    def radius(self) -> float:
+        """The take-off zone around the pad (metres)."""
+        return self._config.r_scan + self._config.danger_margin
+
+    def check(self, feed: FeedSnapshot, centre: Point3) -> str:
+        """GO, WAIT or REFUSE at the log's time."""
+        t, cfg = self._log.t, self._config
+        if self._since is None:
+            self._since = t
+        cause, text, data = self._blocker(feed, centre)
+        if cause is None:
+            clear_for = self._clear.hold(True, t)
+            if self._clear.enough(clear_for):
+                return GO
+            if self._last_cause != "settling":
+                self._last_cause = "settling"
+                self._log.note(f"take-off zone clear: waiting {cfg.takeoff_clear_s:g} s clear before arming",
+                               "takeoff_zone_settling", {"radius_m": r3(self.radius)})
+            return WAIT
+        self._clear.stop()
+        waited = t - self._since
+        self.reason = text
+        if waited >= cfg.takeoff_wait_s:
+            return REFUSE
+        if cause != self._last_cause:
+            self._last_cause = cause
+            self._log.note(f"not arming: {text}; waiting on the ground, disarmed (refusing after "
+                           f"{cfg.takeoff_wait_s:g} s)", "takeoff_wait", {**data, "waited_s": r3(waited)})
+        return WAIT
+
+    def _blocker(self, feed: FeedSnapshot, centre: Point3) -> tuple[str | None, str, dict[str, Any]]:
+        if not feed.known:
+            return "feed_unknown", f"pad feed unknown ({feed.reason})", {"feed_reason": feed.reason}
+        self._motion.update(self._log.t, feed.persons)
+        radius, pad = self.radius, (centre[0], centre[1])
+        near = [(d, p) for d, p in nearest_first(feed.persons, pad) if d <= radius]
+        if near:
+            d, p = near[0]
+            return ("person_in_zone", f"person at {d:.2f} m from the pad, within {radius:g} m",
+                    {"nearest_m": r3(d), "track": p.track_id, "in_zone": len(near)})
+        for p in feed.persons:
+            velocity = self._motion.velocity(p.track_id)
+            if velocity is None:
+                continue
+            nearest = closest_approach((p.north, p.east), velocity, pad, self._config.takeoff_horizon_s)
+            if nearest <= radius:
+                return ("person_heading_in", f"person heading for the pad: within {nearest:.2f} m of it in "
+                        f"{self._config.takeoff_horizon_s:g} s", {"predicted_m": r3(nearest), "track": p.track_id})
+        return None, "", {}
