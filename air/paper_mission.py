@@ -38,8 +38,13 @@ What the text leaves open, and what this module does
 7. ``land_command()``: PX4's land mode at the current position (LAND_HERE), sent once and
    retried on refusal, not re-sent every loop; the setpoint is None from the first LANDING step,
    as written. Nobody is watched after the spot is chosen or during the descent.
-8. The battery: the text says a low battery may also trigger the emergency landing, but the
-   algorithm only has the counter (line "cond"); this variant ignores the battery.
+8. The battery: the algorithm's line "cond" has only the counter, but the text says the vehicle
+   "can also resort to this behavior [the emergency landing] ... when the battery is low". This
+   variant takes the text at its word with the mission's own low-battery condition
+   (:func:`air.battery.battery_is_low`, shared for a fair comparison): a low battery cuts TAKEOFF
+   and MISSION short (to PRELANDING, as the mission does), and with EMERGENCY set and the battery
+   low the optimizer is called at once (persons within r_s of the newest message), as if the
+   counter had reached the threshold. With no EMERGENCY a low battery lands on the pad as usual.
 9. The state names report the algorithm's branches: PRELANDING (default branch), RETREAT / HOVER
    (retreat branch, HOVER once ``retreat_pos`` was reached), EMERGENCY_LANDING (the shifted
    pre-landing point), LANDING. The flags and the counter are properties.
@@ -47,6 +52,7 @@ What the text leaves open, and what this module does
 
 from __future__ import annotations
 
+from air.battery import battery_is_low, battery_text
 from air.flight import Flight, StatePlan
 from air.landing_optimizer import LandingSolution, paper_single_start
 from air.landing_spot import LandingSpots, Solver
@@ -82,7 +88,7 @@ class PaperMission:
     """
 
     def __init__(self, config: MissionConfig, *, solver: Solver | None = None) -> None:
-        self._flight = Flight(config, battery_cuts_transit=False)
+        self._flight = Flight(config, battery_cuts_transit=True)  # the shared low-battery condition
         self._log = self._flight.log
         self._geometry = self._flight.geometry
         self._spots = LandingSpots(config, self._log, self._geometry,
@@ -94,6 +100,7 @@ class PaperMission:
         self._seq_seen = False
         self._last_seq: int | None = None
         self._offset: Point2 = (0.0, 0.0)
+        self._inside: tuple[Point2, ...] = ()
         self._target_spot: Point2 | None = None
         self._plan = StatePlan(
             logic=dict.fromkeys(_PRELANDING_STATES, self._logic_prelanding),
@@ -183,6 +190,7 @@ class PaperMission:
         self._messages += 1
         r_s = self.config.r_scan
         inside = [(d, p) for d, p in nearest_first(feed.persons, centre) if d <= r_s]
+        self._inside = tuple((p.north, p.east) for _, p in inside)
         if inside:
             if not self._emergency:
                 self._log.note(f"person at {inside[0][0]:.2f} m within r_s {r_s:g} m: EMERGENCY set (never "
@@ -192,7 +200,11 @@ class PaperMission:
         if self._danger_counter >= self.config.danger_threshold and not self._emergency_landing:
             self._call_optimizer(tuple((p.north, p.east) for _, p in inside), seq)
 
-    def _call_optimizer(self, persons: tuple[Point2, ...], seq: int | None) -> None:
+    def _transit_battery_low(self, vehicle: VehicleSnapshot) -> bool:
+        """The text's "when the battery is low": the mission's own condition."""
+        return battery_is_low(vehicle, self.config)
+
+    def _call_optimizer(self, persons: tuple[Point2, ...], seq: int | None, *, why: str = "") -> None:
         centre = self._geometry.require_centre()
         solution = self._spots.solve(persons)
         data = {"persons": len(persons), "danger_counter": self._danger_counter, "frame_seq": seq,
@@ -204,7 +216,8 @@ class PaperMission:
         else:
             text = f"no spot ({solution.reason}): pre-landing point left above the pad"
         self._emergency_landing = True
-        self._log.note(f"danger counter reached {self.config.danger_threshold}: optimizer called once, {text}; "
+        why = why or f"danger counter reached {self.config.danger_threshold}"
+        self._log.note(f"{why}: optimizer called once, {text}; "
                        "EMERGENCY_LANDING set", "emergency_landing_set",
                        {**data, "spot": r3p(self._target_spot), "offset": r3p(self._offset)})
 
@@ -212,6 +225,9 @@ class PaperMission:
     def _logic_prelanding(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
         threshold = self.config.danger_threshold
         counts = {"danger_counter": self._danger_counter, "danger_threshold": threshold}
+        if self._emergency and not self._emergency_landing and self._transit_battery_low(vehicle):
+            self._call_optimizer(self._inside, self._last_seq, why=f"battery low ({battery_text(vehicle)}) with "
+                                 "EMERGENCY set")
         if self._emergency and not self._emergency_landing:
             if self.state is State.RETREAT and self._geometry.reached(vehicle, self._geometry.retreat_point()):
                 self._log.go(State.HOVER, "at the retreat point: hovering until the danger counter reaches "

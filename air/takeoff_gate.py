@@ -1,7 +1,8 @@
 """The pre-arm people check (pure): nobody near the pad, nor heading there, before the motors spin.
 
-The vehicle arms and takes off beside the pad camera, so the take-off zone is the scan zone:
-within ``r_scan + danger_margin`` of the pad (the margin for perception noise). Before asking ARM:
+The vehicle arms and takes off beside the pad camera, so the take-off zone is the scan zone and
+twice the perception margin: within ``r_scan + 2 * danger_margin`` of the pad (a person's
+distance from the camera is biased by up to about two margins). Before asking ARM:
 
 * the feed must be known (no data is not "no people");
 * nobody seen within the take-off zone, and no tracked person whose straight path (velocity fitted
@@ -10,7 +11,8 @@ within ``r_scan + danger_margin`` of the pad (the margin for perception noise). 
 * all of that without a break for ``takeoff_clear_s`` (longer than an occlusion burst, so a
   person hidden for a moment is not taken for gone).
 
-Until then the vehicle waits on the ground, disarmed; each new reason to wait is logged once. After
+Until then the vehicle waits on the ground, disarmed; a new reason to wait is logged when it
+differs from the last one logged (at most every ``LOG_EVERY_S`` while it flips). After
 ``takeoff_wait_s`` of waiting (from the first step in INIT) it refuses to fly.
 """
 
@@ -26,6 +28,7 @@ from air.mission_types import FeedSnapshot, Point3
 from air.pad_geometry import nearest_first
 
 GO, WAIT, REFUSE = "go", "wait", "refuse"
+LOG_EVERY_S = 5.0
 
 
 class TakeoffGate:
@@ -38,12 +41,13 @@ class TakeoffGate:
         self._clear = Dwell(config.takeoff_clear_s)
         self._since: float | None = None
         self._last_cause: str | None = None
+        self._logged_at: float | None = None
         self.reason = ""
 
     @property
     def radius(self) -> float:
         """The take-off zone around the pad (metres)."""
-        return self._config.r_scan + self._config.danger_margin
+        return self._config.r_scan + 2.0 * self._config.danger_margin
 
     def check(self, feed: FeedSnapshot, centre: Point3) -> str:
         """GO, WAIT or REFUSE at the log's time."""
@@ -55,8 +59,7 @@ class TakeoffGate:
             clear_for = self._clear.hold(True, t)
             if self._clear.enough(clear_for):
                 return GO
-            if self._last_cause != "settling":
-                self._last_cause = "settling"
+            if self._may_log("settling"):
                 self._log.note(f"take-off zone clear: waiting {cfg.takeoff_clear_s:g} s clear before arming",
                                "takeoff_zone_settling", {"radius_m": r3(self.radius)})
             return WAIT
@@ -65,11 +68,17 @@ class TakeoffGate:
         self.reason = text
         if waited >= cfg.takeoff_wait_s:
             return REFUSE
-        if cause != self._last_cause:
-            self._last_cause = cause
+        if self._may_log(cause):
             self._log.note(f"not arming: {text}; waiting on the ground, disarmed (refusing after "
                            f"{cfg.takeoff_wait_s:g} s)", "takeoff_wait", {**data, "waited_s": r3(waited)})
         return WAIT
+
+    def _may_log(self, cause: str) -> bool:
+        t = self._log.t
+        if cause == self._last_cause or (self._logged_at is not None and t - self._logged_at < LOG_EVERY_S):
+            return False
+        self._last_cause, self._logged_at = cause, t
+        return True
 
     def _blocker(self, feed: FeedSnapshot, centre: Point3) -> tuple[str | None, str, dict[str, Any]]:
         if not feed.known:

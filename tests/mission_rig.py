@@ -106,10 +106,11 @@ def hovering(mission: Mission, person: tuple[float, float] = (1.0, 0.0)) -> Rig:
 
 
 def descending_to_the_spot(mission: Mission) -> Rig:
-    """Hovering, then the emergency spot (-1, 0) chosen at t=17.5 and LANDING there from t=18.0."""
+    """Hovering, then the emergency spot (-1, 0) chosen at t=17.5 and LANDING there from t=18.0
+    (from the safe height above it)."""
     rig = hovering(mission)
     rig.step(17.5, people((1.0, 0.0)))
-    rig.step(18.0, people((1.0, 0.0)), pos=(-1.0, 0.0, -1.0))
+    rig.step(18.0, people((1.0, 0.0)), pos=(-1.0, 0.0, -2.5))
     return rig
 
 
@@ -122,6 +123,13 @@ def landing_on_pad(mission: Mission) -> Rig:
     return rig
 
 
+RIG_FIELDS = {"takeoff_clear_s": 0.0, "default_accuracy": 0.0}
+"""The rig's vehicle reports no accuracy and is perfect (the accuracy margin and the safe height's
+extra are tested on their own), and a clear feed lets it arm at once (the pre-arm dwell too)."""
+
+
 def config(**fields: Any) -> MissionConfig:
-    """The configuration of the parameter defaults (pad: the take-off point), with ``fields`` changed."""
-    return dataclasses.replace(MissionConfig.from_params(AIR_PARAMS.defaults(), pad_position=None), **fields)
+    """The configuration of the parameter defaults (pad: the take-off point) with the rig's fields
+    (:data:`RIG_FIELDS`), with ``fields`` changed."""
+    return dataclasses.replace(MissionConfig.from_params(AIR_PARAMS.defaults(), pad_position=None),
+                               **(RIG_FIELDS | fields))

@@ -91,7 +91,7 @@ def test_emergency_seen_during_takeoff_sends_it_to_hover_for_good() -> None:
     assert [e.reason for e in d.events] == ["at the retreat point: hovering until the danger counter reaches 300 "
                                             "(now 1)"]
     for seq, t in enumerate((10.0, 100.0, 1000.0), start=5):
-        assert rig.step(t, people(seq=seq), battery=0.0625) == Decision(Setpoint(RETREAT_PT))
+        assert rig.step(t, people(seq=seq)) == Decision(Setpoint(RETREAT_PT))
     assert m.state is State.HOVER and m.outcome is None and m.danger_counter == 1
 
 
@@ -145,12 +145,25 @@ def test_threshold_reached_during_the_mission_goes_straight_to_the_shifted_point
     assert m.state is State.EMERGENCY_LANDING and d.setpoint == Setpoint((0.0, -1.0, -1.0))
 
 
-def test_battery_is_not_part_of_the_algorithm() -> None:
+def test_low_battery_cuts_the_mission_short_as_the_text_says() -> None:
     m = PaperMission(config(waypoints=((5.0, 0.0, -3.0),)))
     rig = launch(m)
     rig.step(2.0, pos=(0.0, 0.0, -2.5), landed=2)
     d = rig.step(2.5, battery=0.0625, low=True)
-    assert m.state is State.MISSION and d.setpoint == Setpoint((5.0, 0.0, -3.0))
+    assert m.state is State.PRELANDING and causes(d) == ["battery_low"]
+
+
+def test_low_battery_with_emergency_set_calls_the_optimizer_at_once() -> None:
+    solver = FakeSolver(ok(-0.75, 0.5))
+    m = PaperMission(config(), solver=solver)
+    rig = launch(m)
+    rig.step(1.75, people((1.0, 0.0), seq=1))
+    rig.step(2.0, people((1.0, 0.0), seq=2), pos=(0.0, 0.0, -2.5), landed=2)
+    rig.step(2.25, people((1.0, 0.0), seq=3), pos=PRELAND)
+    assert m.state is State.RETREAT and not m.emergency_landing
+    d = rig.step(2.5, people((1.0, 0.0), seq=4), pos=RETREAT_PT, battery=0.0625, low=True)
+    assert m.emergency_landing and causes(d) == ["emergency_landing_set", "emergency_landing"]
+    assert m.state is State.EMERGENCY_LANDING and len(solver.problems) == 1
 
 
 def test_land_command_refused_is_retried_then_holds() -> None:
