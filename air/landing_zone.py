@@ -409,8 +409,10 @@ class LandingZone:
     # ------------------------------------------------------------------------------------ HOLD
     def _logic_hold(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
         resume = self._flight.hold_resume
-        if resume is None or not self._flight.hold_settled(vehicle):
+        if resume is not None and not self._flight.hold_settled(vehicle):
             return
+        if resume is None and (feed.known or self._geometry.centre is None):
+            return  # holding for good (PX4 refused to land, no pad known): the operator decides
         if feed.known:
             self._log.go(resume, f"pad feed known: resuming {resume.value}", "feed_known",
                          self._zone_data(feed, self._zone(feed, vehicle)))

@@ -50,11 +50,11 @@ def test_person_during_the_pad_descent_aborts_climbs_then_retreats() -> None:
     rig = landing_on_pad(m)
     d = rig.step(4.0, people((2.0, 0.0)), pos=(0.125, 0.0, -0.625))
     assert m.state is State.RETREAT and m.hover_time == 0.0
-    assert d.events[0].reason == ("person at 2.00 m within r_scan 3 m during the descent: landing aborted, "
+    assert d.events[0].reason == ("person at 2.00 m in the zone (3 m) during the descent: landing aborted, "
                                   "climbing back")
-    assert d.setpoint == Setpoint((0.125, 0.0, -1.0))
-    assert rig.step(4.5, people((2.0, 0.0)), pos=(0.125, 0.0, -0.75)).setpoint == Setpoint((0.125, 0.0, -1.0))
-    assert rig.step(5.0, people((2.0, 0.0)), pos=(0.125, 0.0, -1.0)).setpoint == Setpoint((1.0, 0.0, -2.5))
+    assert d.setpoint == Setpoint((0.125, 0.0, -2.5))  # straight up to the safe height
+    assert rig.step(4.5, people((2.0, 0.0)), pos=(0.125, 0.0, -1.0)).setpoint == Setpoint((0.125, 0.0, -2.5))
+    assert rig.step(5.0, people((2.0, 0.0)), pos=(0.125, 0.0, -2.5)).setpoint == Setpoint((1.0, 0.0, -2.5))
     assert m.hover_time == 1.0
 
 
@@ -64,26 +64,28 @@ def test_person_reaching_the_spot_during_the_descent_climbs_and_replans() -> Non
     rig = descending_to_the_spot(m)
     assert m.state is State.LANDING
     d = rig.step(19.0, people((-1.25, 0.25)), pos=(-1.0, 0.0, -0.5))
-    assert m.state is State.EMERGENCY_LANDING and m.outcome == "holding"
+    assert m.state is State.EMERGENCY_LANDING and m.outcome is None  # climbing: no plan yet
     assert d.events[0].reason == ("person at 0.35 m from the spot, within 0.5 m, during the descent: "
-                                  "climbing and re-planning")
-    assert d.setpoint == Setpoint((-1.0, 0.0, -1.0))  # infeasible: climb and hover
-    rig.step(19.5, people((-1.25, 0.25)), pos=(-1.0, 0.0, -1.0))
-    d = rig.step(20.0, people((-1.25, 0.25)))
-    assert causes(d) == ["spot_chosen"] and d.setpoint == Setpoint((0.0, 1.0, -1.0))
+                                  "climbing to the safe height and re-planning")
+    assert d.setpoint == Setpoint((-1.0, 0.0, -2.5)) and len(solver.problems) == 1
+    rig.step(19.5, people((-1.25, 0.25)), pos=(-1.0, 0.0, -2.5))
+    assert m.outcome == "holding" and len(solver.problems) == 2  # infeasible: hover at the safe height
+    d = rig.step(20.5, people((-1.25, 0.25)))
+    assert causes(d) == ["spot_chosen"] and d.setpoint == Setpoint((0.0, 1.0, -2.5))
 
 
 def _descend_towards(m: Mission, walker) -> tuple[Rig, list[Decision]]:
-    """Emergency spot (-1, 0) chosen at t=17.5, LANDING from t=18.0 at 0.5 m/s; one person whose
-    position at t is ``walker(t)``; steps every 0.125 s until the state leaves LANDING or t=19.5."""
+    """Emergency spot (-1, 0) chosen at t=17.5, LANDING from t=18.0 from the safe height at 0.5 m/s;
+    one person whose position at t is ``walker(t)``; steps every 0.125 s until the state leaves
+    LANDING or t=19.5."""
     rig = hovering(m)
     rig.step(17.5, people(walker(17.5)))
-    rig.step(18.0, people(walker(18.0)), pos=(-1.0, 0.0, -1.0))
+    rig.step(18.0, people(walker(18.0)), pos=(-1.0, 0.0, -2.5))
     assert m.state is State.LANDING
     decisions, t = [], 18.0
     while m.state is State.LANDING and t < 19.5:
         t += 0.125
-        decisions.append(rig.step(t, people(walker(t)), pos=(-1.0, 0.0, -1.0 + 0.5 * (t - 18.0))))
+        decisions.append(rig.step(t, people(walker(t)), pos=(-1.0, 0.0, -2.5 + 0.5 * (t - 18.0))))
     return rig, decisions
 
 
@@ -93,9 +95,9 @@ def test_person_heading_for_the_spot_during_the_descent_replans_before_they_reac
     assert m.state is State.EMERGENCY_LANDING and len(decisions) == 3  # the first step with 5 samples
     (event,) = [e for e in decisions[-1].events if e.cause == "spot_approached"]
     assert event.reason == ("person heading for the spot at 2.0 m/s: within 0.00 m of it before touchdown in "
-                            "1.6 s: climbing and re-planning")
-    assert event.data["predicted_distance_m"] == 0.0 and event.data["to_touchdown_s"] == 1.625
-    assert decisions[-1].setpoint == Setpoint((-1.0, 0.0, -1.0))  # climb first
+                            "4.6 s: climbing to the safe height and re-planning")
+    assert event.data["predicted_distance_m"] == 0.0 and event.data["to_touchdown_s"] == 4.625
+    assert decisions[-1].setpoint == Setpoint((-1.0, 0.0, -2.5))  # climb first
 
 
 def test_person_walking_past_the_spot_does_not_stop_the_descent() -> None:
@@ -110,28 +112,29 @@ def test_climb_comes_before_the_new_spot() -> None:
     m = Mission(config(), solver=solver)
     rig = descending_to_the_spot(m)
     d = rig.step(19.0, people((-1.25, 0.0)), pos=(-1.0, 0.0, -0.5))
-    assert m.target_spot == (0.0, 1.0) and d.setpoint == Setpoint((-1.0, 0.0, -1.0))
-    assert rig.step(19.5, people((-1.25, 0.0)), pos=(-1.0, 0.0, -1.0)).setpoint == Setpoint((0.0, 1.0, -1.0))
+    assert m.target_spot is None and d.setpoint == Setpoint((-1.0, 0.0, -2.5))  # no new spot before the climb
+    d = rig.step(19.5, people((-1.25, 0.0)), pos=(-1.0, 0.0, -2.5))
+    assert m.target_spot == (0.0, 1.0) and d.setpoint == Setpoint((0.0, 1.0, -2.5))
 
 
 def test_unknown_feed_during_the_descent_stops_and_holds_above_the_target() -> None:
     m = Mission(config())
     rig = landing_on_pad(m)
     d = rig.step(4.0, UNKNOWN, pos=(0.0, 0.0, -0.625))
-    assert m.state is State.HOLD and d.setpoint == Setpoint(PRELAND)
+    assert m.state is State.HOLD and d.setpoint == Setpoint((0.0, 0.0, -2.5))  # the safe height
     assert d.events[0].reason == ("pad feed unknown (stale (0.8 s old)) during the descent: stopping, climbing to the "
-                                  "pre-landing height and holding")
-    assert rig.step(4.5).events[0].reason == "pad feed known again: resuming PRELANDING"
+                                  "safe height and holding")
+    assert rig.step(4.5).events[0].reason == "pad feed known: resuming PRELANDING"
 
 
 def test_px4_link_loss_during_a_descent_stops_it_where_it_had_got_to() -> None:
     m = Mission(config(), solver=FakeSolver(ok(-1.0, 0.0)))
     rig = descending_to_the_spot(m)
-    ramp = rig.step(19.0, people((1.0, 0.0)), pos=(-1.0, 0.0, -0.5)).setpoint
-    assert ramp == Setpoint((-1.0, 0.0, -0.5), velocity=(0.0, 0.0, 0.5))
+    ramp = rig.step(19.0, people((1.0, 0.0)), pos=(-1.0, 0.0, -2.0)).setpoint
+    assert ramp == Setpoint((-1.0, 0.0, -2.0), velocity=(0.0, 0.0, 0.5))
     d = rig.step(19.5, people((1.0, 0.0)), connected=False)
-    assert causes(d) == ["px4_link_lost"] and d.setpoint == Setpoint((-1.0, 0.0, -0.5))  # no feed-forward
-    assert rig.step(20.0, people((1.0, 0.0))).setpoint == Setpoint((-1.0, 0.0, -0.5))
+    assert causes(d) == ["px4_link_lost"] and d.setpoint == Setpoint((-1.0, 0.0, -2.0))  # no feed-forward
+    assert rig.step(20.0, people((1.0, 0.0))).setpoint == Setpoint((-1.0, 0.0, -2.0))
     assert m.state is State.LANDING
     d = rig.step(20.5, people((1.0, 0.0)), connected=True, pos=(-1.0, 0.0, -0.375))
     assert causes(d) == ["px4_link_back"]  # the ramp restarts where the vehicle is, not 1.5 s ahead

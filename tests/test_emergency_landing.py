@@ -26,15 +26,16 @@ from tests.mission_rig import (
 def test_emergency_landing_flies_to_the_spot_and_lands_there() -> None:
     m = Mission(config(), solver=FakeSolver(ok(-1.0, 0.0)))
     rig = hovering(m)
-    assert rig.step(17.5, people((1.0, 0.0))).setpoint == Setpoint((-1.0, 0.0, -1.0))
-    d = rig.step(18.0, people((1.0, 0.0)), pos=(-0.875, 0.0, -1.0))
-    assert m.state is State.LANDING and d.events[0].reason == "above the emergency spot (-1.00, 0.00): descending"
-    assert d.setpoint == Setpoint((-1.0, 0.0, -1.0), velocity=(0.0, 0.0, 0.5))
-    assert rig.step(19.0, people((0.0, 0.0))).setpoint == Setpoint((-1.0, 0.0, -0.5), velocity=(0.0, 0.0, 0.5))
+    assert rig.step(17.5, people((1.0, 0.0))).setpoint == Setpoint((-1.0, 0.0, -2.5))  # at the safe height
+    d = rig.step(18.0, people((1.0, 0.0)), pos=(-0.875, 0.0, -2.5))
+    assert m.state is State.LANDING and d.events[0].reason == ("above the emergency spot (-1.00, 0.00) at the safe "
+                                                               "height: descending")
+    assert d.setpoint == Setpoint((-1.0, 0.0, -2.5), velocity=(0.0, 0.0, 0.5))
+    assert rig.step(21.0, people((0.0, 0.0))).setpoint == Setpoint((-1.0, 0.0, -1.0), velocity=(0.0, 0.0, 0.5))
     assert m.state is State.LANDING  # the pad zone is not the spot's business: only r_danger around the spot
-    d = rig.step(20.0, people((0.0, 0.0)), landed=1, pos=(-1.0, 0.0, 0.0))
+    d = rig.step(23.0, people((0.0, 0.0)), landed=1, pos=(-1.0, 0.0, 0.0))
     assert kinds(d) == [DISARM] and d.setpoint == Setpoint((-1.0, 0.0, 0.5))
-    d = rig.step(20.5, armed=False)
+    d = rig.step(23.5, armed=False)
     assert m.state is State.LANDED and m.target_spot == (-1.0, 0.0)
 
 
@@ -46,15 +47,16 @@ def test_infeasible_spot_hovers_in_place_and_resolves_at_most_once_a_second() ->
     d = rig.step(17.5, people((1.0, 0.0)), pos=(0.125, 0.0, -2.5))
     assert m.state is State.EMERGENCY_LANDING and m.outcome == "holding" and m.target_spot is None
     assert d.setpoint == Setpoint((0.125, 0.0, -2.5))
-    assert d.events[1].reason == ("no feasible landing spot (infeasible: every point of the search disc lies within "
-                                  "r_danger of a person): hovering here, re-solving at most every 1 s")
+    assert d.events[1].reason == ("no feasible landing spot 0.50 m from everyone (infeasible: every point of the "
+                                  "search disc lies within r_danger of a person): hovering at the safe height, "
+                                  "re-solving at most every 1 s")
     assert rig.step(18.25, people((1.0, 0.0)), pos=(0.0, 0.0, -2.5)).events == ()
     assert len(solver.problems) == 1
     assert rig.step(18.5, people((1.0, 0.0))).events == ()  # solved again, same answer: no new event
     assert len(solver.problems) == 2
     assert causes(rig.step(19.5, people((1.0, 0.0)))) == ["spot_infeasible"]
     d = rig.step(20.5, people((1.0, 0.0)))
-    assert causes(d) == ["spot_chosen"] and d.setpoint == Setpoint((0.0, 1.0, -1.0)) and m.outcome is None
+    assert causes(d) == ["spot_chosen"] and d.setpoint == Setpoint((0.0, 1.0, -2.5)) and m.outcome is None
 
 
 def test_infeasible_spot_and_the_zone_clears_goes_back_to_prelanding() -> None:
@@ -76,9 +78,9 @@ def test_unknown_feed_during_the_emergency_holds_then_replans() -> None:
     rig = hovering(m)
     rig.step(17.5, people((1.0, 0.0)))
     d = rig.step(18.0, UNKNOWN, pos=(-0.5, 0.0, -0.75))
-    assert m.state is State.HOLD and d.setpoint == Setpoint((-0.5, 0.0, -1.0))  # never lower than pre-landing
-    d = rig.step(19.0, people((-1.0, 0.0)))
-    assert m.state is State.EMERGENCY_LANDING and m.target_spot is None and d.setpoint == Setpoint((-0.5, 0.0, -1.0))
+    assert m.state is State.HOLD and d.setpoint == Setpoint((-0.5, 0.0, -2.5))  # never lower than the safe height
+    d = rig.step(19.0, people((-1.0, 0.0)), pos=(-0.5, 0.0, -2.5))
+    assert m.state is State.EMERGENCY_LANDING and m.target_spot is None and d.setpoint == Setpoint((-0.5, 0.0, -2.5))
     d = rig.step(19.25, people((-1.0, 0.0)))
     assert causes(d) == ["spot_chosen"] and m.target_spot == (0.0, 1.0) and len(solver.problems) == 2
 
@@ -90,9 +92,9 @@ def test_person_reaching_the_spot_before_the_descent_replans() -> None:
     rig.step(17.5, people((1.0, 0.0)))
     d = rig.step(18.0, people((-0.75, 0.0)), pos=(-0.5, 0.0, -1.5))
     assert [e.reason for e in d.events] == ["person at 0.25 m from the spot, within 0.65 m: re-planning"]
-    assert m.target_spot is None and d.setpoint == Setpoint((-0.5, 0.0, -1.5)) and len(solver.problems) == 1
-    d = rig.step(18.5, people((-0.75, 0.0)))
-    assert causes(d) == ["spot_chosen"] and d.setpoint == Setpoint((0.0, 1.0, -1.0))
+    assert m.target_spot is None and d.setpoint == Setpoint((-0.5, 0.0, -2.5)) and len(solver.problems) == 1
+    d = rig.step(18.5, people((-0.75, 0.0)), pos=(-0.5, 0.0, -2.5))  # climbed back: now re-planned
+    assert causes(d) == ["spot_chosen"] and d.setpoint == Setpoint((0.0, 1.0, -2.5))
 
 
 def test_real_optimizer_gives_a_safe_spot() -> None:
@@ -100,19 +102,21 @@ def test_real_optimizer_gives_a_safe_spot() -> None:
     rig = to_prelanding(m)
     crowd = ((0.5, 0.0), (0.0, 0.75), (-2.0, -2.0))
     rig.step(2.25, people(*crowd), battery=0.125)
+    assert m.state is State.EMERGENCY_LANDING and m.target_spot is None  # climbing to the safe height first
+    rig.step(2.5, people(*crowd), pos=RETREAT_PT)
     spot = m.target_spot
     assert m.state is State.EMERGENCY_LANDING and spot is not None and m.landing_solution is not None
     assert m.landing_solution.feasible
     assert math.hypot(*spot) <= 1.0 + 1e-6
-    assert min(math.hypot(spot[0] - n, spot[1] - e) for n, e in crowd) >= 0.5 - 1e-6
+    assert min(math.hypot(spot[0] - n, spot[1] - e) for n, e in crowd) >= 0.8 - 1e-6  # r_danger + the margin
 
 
-def test_spot_is_planned_with_the_margin_and_without_it_only_when_there_is_no_room() -> None:
+def test_spot_keeps_the_margin_or_there_is_none() -> None:
     solver = FakeSolver(nope(), ok(-1.0, 0.0))
     m = Mission(config(hover_timeout_s=0.1, danger_margin=0.4), solver=solver)
     hovering(m).step(3.0, people((1.0, 0.0)), pos=RETREAT_PT)
-    assert [p.r_danger for p in solver.problems] == [0.9, 0.5]
-    assert m.target_spot == (-1.0, 0.0)
+    assert [p.r_danger for p in solver.problems] == [0.9]  # never r_danger alone
+    assert m.target_spot is None and m.outcome == "holding"
     roomy = FakeSolver(ok(-1.0, 0.0))
     m2 = Mission(config(hover_timeout_s=0.1, danger_margin=0.4), solver=roomy)
     rig = hovering(m2)

@@ -151,6 +151,40 @@ def test_airborne_in_offboard_at_start_holds_and_never_commands() -> None:
     assert m.state is State.HOLD
 
 
+def test_airborne_in_px4_hold_at_start_is_taken_back_at_the_safe_height() -> None:
+    m = Mission(config(pad_position=(0.0, 0.0, 0.0)))
+    rig = Rig(m)
+    d = rig.step(0.0, pos=(1.0, 2.0, -1.25), armed=True, landed=2, mode=4, sub=3)
+    assert m.state is State.INIT and causes(d) == ["airborne_start_takeback"]
+    assert d.setpoint == Setpoint((1.0, 2.0, -2.5)) and d.commands == ()  # the safe height above it
+    assert kinds(rig.step(1.25, people((0.5, 0.5)))) == [OFF]
+    m.command_result(OFF, True, 1.25)
+    d = rig.step(1.5, people((0.5, 0.5)), mode=6, sub=0)
+    assert m.state is State.HOLD and causes(d) == ["takeback_hold"] and d.setpoint == Setpoint((1.0, 2.0, -2.5))
+    assert rig.step(2.0, people((0.5, 0.5))).events == ()  # not there yet: no landing logic
+    d = rig.step(2.5, people((0.5, 0.5)), pos=(1.0, 2.0, -2.5))
+    assert m.state is State.PRELANDING and causes(d) == ["feed_known"]
+    d = rig.step(2.75, people((0.5, 0.5)))
+    assert m.state is State.RETREAT  # the landing logic goes on: someone near the pad
+
+
+def test_airborne_in_offboard_at_start_with_the_pad_known_holds_then_lands() -> None:
+    m = Mission(config(pad_position=(0.0, 0.0, 0.0)))
+    rig = Rig(m)
+    rig.step(0.0, pos=(1.0, 2.0, -3.0), armed=True, landed=2, mode=6, sub=0)
+    d = rig.step(0.25)
+    assert m.state is State.HOLD and d.setpoint == Setpoint((1.0, 2.0, -3.0)) and d.commands == ()
+    assert m.state is State.HOLD
+    d = rig.step(0.5)
+    assert m.state is State.PRELANDING and d.commands == ()
+
+
+def test_airborne_start_in_another_mode_with_the_pad_known_is_not_taken() -> None:
+    m = Mission(config(pad_position=(0.0, 0.0, 0.0)))
+    d = Rig(m).step(0.0, pos=(0.0, 0.0, -3.0), armed=True, landed=2, mode=4, sub=5)  # PX4's RTL
+    assert m.state is State.ABORTED and d.setpoint is None and d.commands == ()
+
+
 @pytest.mark.parametrize(("armed", "landed"), [(True, 2), (False, 2), (True, 0), (False, 4), (True, 3)])
 def test_airborne_not_in_offboard_at_start_is_not_taken(armed: bool, landed: int) -> None:
     m = Mission(config())

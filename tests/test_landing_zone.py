@@ -68,24 +68,28 @@ def test_person_with_low_battery_goes_straight_to_emergency_landing() -> None:
     assert [(e.state_to, e.reason) for e in d.events] == [
         ("EMERGENCY_LANDING", "person at 0.50 m within r_scan 3 m and battery low (12 %): emergency landing without "
                               "hovering"),
+    ]
+    assert d.setpoint == Setpoint((0.0, 0.0, -2.5)) and solver.problems == []  # the safe height first
+    d = rig.step(2.5, people((0.5, 0.0), (4.0, 4.0)), pos=RETREAT_PT)
+    assert [(e.state_to, e.reason) for e in d.events] == [
         ("EMERGENCY_LANDING", "landing spot (-1.00, 0.00) chosen: optimum on the search rim"),
     ]
     assert solver.problems == [LandingProblem(((0.5, 0.0), (4.0, 4.0)), (0.0, 0.0), 1.0, 0.8, 3.0, 1.0)]  # r_d + margin
-    assert d.setpoint == Setpoint((-1.0, 0.0, -1.0)) and m.target_spot == (-1.0, 0.0)
+    assert d.setpoint == Setpoint((-1.0, 0.0, -2.5)) and m.target_spot == (-1.0, 0.0)
     assert m.landing_solution == ok(-1.0, 0.0)
 
 
-def test_unknown_feed_holds_at_the_prelanding_point_then_resumes() -> None:
+def test_unknown_feed_holds_above_the_pad_at_the_safe_height_then_resumes() -> None:
     m = Mission(config())
     rig = to_prelanding(m)
     rig.step(2.25)
     d = rig.step(2.5, UNKNOWN)
-    assert m.state is State.HOLD and m.outcome == "holding" and d.setpoint == Setpoint(PRELAND)
+    assert m.state is State.HOLD and m.outcome == "holding" and d.setpoint == Setpoint(RETREAT_PT)
     assert [e.reason for e in d.events] == [
-        "pad feed unknown (stale (0.8 s old)): holding at the pre-landing point, not descending"]
-    assert rig.step(5.0, UNKNOWN).setpoint == Setpoint(PRELAND)
+        "pad feed unknown (stale (0.8 s old)): holding above the pad at the safe height, not descending"]
+    assert rig.step(5.0, UNKNOWN).setpoint == Setpoint(RETREAT_PT)
     d = rig.step(5.25)
-    assert m.state is State.PRELANDING and [e.reason for e in d.events] == ["pad feed known again: resuming PRELANDING"]
+    assert m.state is State.PRELANDING and [e.reason for e in d.events] == ["pad feed known: resuming PRELANDING"]
     rig.step(5.5)
     assert rig.step(6.25).events == ()  # the dwell starts again after the unknown spell
     assert m.state is State.PRELANDING
@@ -100,7 +104,7 @@ def test_unknown_feed_with_low_battery_keeps_holding_by_default() -> None:
     d = rig.step(2.5, UNKNOWN, battery=0.125)
     assert [e.reason for e in d.events] == [
         "battery low (12 %) with the pad feed unknown: holding; PX4's battery failsafe acts"]
-    assert rig.step(3.0, UNKNOWN) == Decision(Setpoint(PRELAND))
+    assert rig.step(3.0, UNKNOWN) == Decision(Setpoint(RETREAT_PT))
     assert m.state is State.HOLD
 
 
@@ -108,12 +112,12 @@ def test_unknown_feed_with_low_battery_lands_on_the_pad_when_asked() -> None:
     m = Mission(config(unknown_lowbat_action=1))
     rig = to_prelanding(m)
     rig.step(2.25, UNKNOWN)
-    d = rig.step(2.5, UNKNOWN, battery=0.125)
+    d = rig.step(2.5, UNKNOWN, battery=0.125, pos=RETREAT_PT)  # at the hold point above the pad
     assert m.state is State.LANDING
     assert [e.reason for e in d.events] == [
         "battery low (12 %) with the pad feed unknown (stale (0.8 s old)): landing on the pad with PX4's land mode"]
     assert d.commands == (CommandRequest(LAND, "landing with PX4's land mode (attempt 1 of 6)"),)
-    assert d.setpoint == Setpoint(PRELAND)  # streamed until PX4 takes the land command
+    assert d.setpoint == Setpoint(RETREAT_PT)  # streamed until PX4 takes the land command
     m.command_result(LAND, True, 2.5)
     assert rig.step(2.75, UNKNOWN, mode=4, sub=6) == Decision(None)
     assert m.state is State.LANDING  # AUTO.LAND after our own LAND_HERE is not a takeover
@@ -127,7 +131,7 @@ def test_unknown_feed_low_battery_land_refused_falls_back_to_holding() -> None:
     m = Mission(config(unknown_lowbat_action=1, offboard_retries=0))
     rig = to_prelanding(m)
     rig.step(2.25, UNKNOWN)
-    rig.step(2.5, UNKNOWN, battery=0.125)
+    rig.step(2.5, UNKNOWN, battery=0.125, pos=RETREAT_PT)
     m.command_result(LAND, False, 2.75, "denied")
     d = rig.step(2.75, UNKNOWN)
     assert m.state is State.HOLD and causes(d) == ["command_failed", "land_command_refused"]
