@@ -20,7 +20,7 @@ from air.mission_config import MissionConfig
 from air.mission_types import Decision
 from air.pad_feed import PadFeed
 from air.parameters import AIR_PARAMS
-from air.preflight import PX4_PARAMS, configuration_problems
+from air.preflight import PX4_PARAMS, REQUIRED_PX4, configuration_problems
 from air.px4_protocol import FINAL_OUTCOMES, HOLD_COMMAND, mission_state_code
 from air.shell import MissionShell
 from air.vehicle import Px4Vehicle, SetpointStreamer
@@ -85,6 +85,14 @@ class Companion:
         self.vehicle.request_streams()
         px4 = self.vehicle.read_params(PX4_PARAMS)
         self.log.write({"t": self.clock.now(), "event": "px4_params", "values": px4})
+        for name, wanted in REQUIRED_PX4.items():
+            if name in px4 and px4[name] != wanted:  # set it, say so, and check what PX4 now holds
+                now_value = self.vehicle.set_param(name, wanted)
+                self.log.write({"t": self.clock.now(), "event": "px4_param_set", "name": name, "from": px4[name],
+                                "to": wanted, "now": now_value,
+                                "reason": f"{name} {px4[name]} -> {wanted}: PX4 holds on companion loss"})
+                if now_value is not None:
+                    px4[name] = now_value
         return configuration_problems(self.values, px4)
 
     def _pad_position(self) -> tuple[float, float, float] | None:

@@ -10,6 +10,14 @@ from air.parameters import cross_parameter_problems
 PX4_PARAMS = ("COM_OF_LOSS_T", "COM_OBL_RC_ACT", "MPC_LAND_SPEED", "MIS_TAKEOFF_ALT",
               "BAT_LOW_THR", "BAT_CRIT_THR", "COM_DISARM_LAND")
 
+OBL_HOLD = 5
+REQUIRED_PX4 = {"COM_OBL_RC_ACT": OBL_HOLD}
+"""PX4 parameters the air unit needs at one value, and sets (PARAM_SET, logged) before flying when PX4
+reports another: COM_OBL_RC_ACT 5 (Hold) makes PX4 hold where it is when the companion's setpoints
+stop, rather than its default Position mode (which may fall back to Land) or Land/Return, that
+would descend blind among the people the companion was keeping clear of; a restarted air unit then
+finds the vehicle in Hold and takes the flight back (:mod:`air.flight`)."""
+
 
 def configuration_problems(air: Mapping[str, float | int], px4: Mapping[str, float | int]) -> list[str]:
     """Every reason the configuration cannot fly safely; empty when it can."""
@@ -23,6 +31,13 @@ def configuration_problems(air: Mapping[str, float | int], px4: Mapping[str, flo
             problems.append(f"setpoint period {period * 1000:.0f} ms (PDA_SP_RATE {air['PDA_SP_RATE']:g} Hz) "
                             f"leaves less than 3 setpoints per COM_OF_LOSS_T {loss_t:g} s: one late "
                             "setpoint would trigger PX4's offboard-loss failsafe")
+    obl = px4.get("COM_OBL_RC_ACT")
+    if obl is None:
+        problems.append("PX4 did not report COM_OBL_RC_ACT: cannot check that losing the companion makes it hold")
+    elif int(obl) != OBL_HOLD:
+        problems.append(f"COM_OBL_RC_ACT is {int(obl)}, not {OBL_HOLD} (Hold): on companion loss PX4 would not hold "
+                        "where it is but act on its own (Position, Land or Return can descend blind among people); "
+                        f"set COM_OBL_RC_ACT to {OBL_HOLD}")
     land_speed = px4.get("MPC_LAND_SPEED")
     if land_speed is not None and air["PDA_DESC_SPEED"] > 2.0 * float(land_speed):
         problems.append(f"PDA_DESC_SPEED {air['PDA_DESC_SPEED']:g} m/s is more than twice PX4's "

@@ -16,7 +16,7 @@ from panodock.clock import Clock, PeriodicTask, RealClock
 from panodock.dialect import mavlink
 from panodock.link import MavLink, heartbeat_sender
 from panodock.params.protocol import ParamProtocol
-from panodock.params.wire import decode_param_id, decode_value
+from panodock.params.wire import MAV_PARAM_TYPE_INT32, decode_param_id, decode_value, encode_value
 from panodock.px4 import LANDED_STATE_UNDEFINED, battery_low, split_custom_mode
 
 PX4_STREAMS_HZ = {
@@ -207,6 +207,28 @@ class Px4Vehicle:
             self.clock.sleep(0.02)
         with self._lock:
             return {n: self._px4_params[n] for n in names if n in self._px4_params}
+
+    def set_param(self, name: str, value: int, *, timeout_s: float = 3.0) -> float | int | None:
+        """Set an INT32 PX4 parameter (PARAM_SET, resent every 0.5 s) and return the value PX4 then
+        reports (PARAM_VALUE; the old one when it refused), or None when it never answered."""
+        wire = encode_value(int(value), MAV_PARAM_TYPE_INT32)
+        deadline = self.clock.now() + timeout_s
+        with self._lock:
+            self._px4_params.pop(name, None)
+        next_send = 0.0
+        while not self._stopped():
+            now = self.clock.now()
+            with self._lock:
+                if name in self._px4_params:
+                    return self._px4_params[name]
+            if now >= deadline:
+                return None
+            if now >= next_send:
+                self.link.send(mavlink.MAVLink_param_set_message(
+                    self.target_system, self.target_component, name.encode("ascii"), wire, MAV_PARAM_TYPE_INT32))
+                next_send = now + 0.5
+            self.clock.sleep(0.02)
+        return None
 
     # -- setpoints and streams ---------------------------------------------------------------
     def send_setpoint(self, sp: Setpoint) -> None:

@@ -11,7 +11,7 @@ from air.parameters import AIR_PARAMS
 from air.preflight import configuration_problems
 from air.waypoints import WaypointError, load_waypoints
 
-PX4_DEFAULTS = {"COM_OF_LOSS_T": 1.0, "MPC_LAND_SPEED": 0.7}
+PX4_DEFAULTS = {"COM_OF_LOSS_T": 1.0, "MPC_LAND_SPEED": 0.7, "COM_OBL_RC_ACT": 5}
 
 
 def test_defaults_fly():
@@ -20,9 +20,17 @@ def test_defaults_fly():
 
 def test_setpoint_period_too_long_for_px4_offboard_loss():
     values = AIR_PARAMS.defaults() | {"PDA_SP_RATE": 10.0}
-    problems = configuration_problems(values, {"COM_OF_LOSS_T": 0.2})
+    problems = configuration_problems(values, {"COM_OF_LOSS_T": 0.2, "COM_OBL_RC_ACT": 5})
     assert len(problems) == 1 and "COM_OF_LOSS_T 0.2 s" in problems[0] and "100 ms" in problems[0]
     assert "did not report COM_OF_LOSS_T" in configuration_problems(AIR_PARAMS.defaults(), {})[0]
+
+
+@pytest.mark.parametrize("action", [0, 1, 2, 3, 4])
+def test_offboard_loss_must_make_px4_hold(action):
+    (problem,) = configuration_problems(AIR_PARAMS.defaults(), PX4_DEFAULTS | {"COM_OBL_RC_ACT": action})
+    assert f"COM_OBL_RC_ACT is {action}, not 5 (Hold)" in problem
+    (missing,) = configuration_problems(AIR_PARAMS.defaults(), {"COM_OF_LOSS_T": 1.0})
+    assert "did not report COM_OBL_RC_ACT" in missing
 
 
 def test_search_radius_beyond_scan_radius_is_refused():

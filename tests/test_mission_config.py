@@ -39,7 +39,7 @@ TABLE = {
 }
 FROM_THE_CALLER = ("pad_position", "waypoints")
 NO_PARAMETER = {"stream_warmup_s": 1.2, "below_ground_m": 0.5, "replan_interval_s": 1.0, "danger_threshold": 300}
-PX4_DEFAULTS = {"COM_OF_LOSS_T": 1.0, "MPC_LAND_SPEED": 0.7}
+PX4_DEFAULTS = {"COM_OF_LOSS_T": 1.0, "MPC_LAND_SPEED": 0.7, "COM_OBL_RC_ACT": 5}
 
 
 def test_from_params_of_the_defaults_is_the_parameter_table_field_by_field() -> None:
