@@ -334,6 +334,7 @@ class Flight:
         self._home = vehicle.position
         self.geometry.locate(cfg.pad_position if cfg.pad_position is not None else vehicle.position)
         self._stream_since = self.log.t
+        self._gate.start(self.log.t)
         self.log.note("on the ground: streaming a hold setpoint before asking for OFFBOARD", "stream_start",
                       {**data, "centre": r3p(self.geometry.centre)})
 

@@ -13,7 +13,8 @@ distance from the camera is biased by up to about two margins). Before asking AR
 
 Until then the vehicle waits on the ground, disarmed; a new reason to wait is logged when it
 differs from the last one logged (at most every ``LOG_EVERY_S`` while it flips). After
-``takeoff_wait_s`` of waiting (from the first step in INIT) it refuses to fly.
+``takeoff_wait_s`` of waiting (from :meth:`TakeoffGate.start`, the first step on the ground) it
+refuses to fly.
 """
 
 from __future__ import annotations
@@ -43,6 +44,11 @@ class TakeoffGate:
         self._last_cause: str | None = None
         self._logged_at: float | None = None
         self.reason = ""
+
+    def start(self, t: float) -> None:
+        """The wait starts at ``t`` (the first step on the ground)."""
+        if self._since is None:
+            self._since = t
 
     @property
     def radius(self) -> float:

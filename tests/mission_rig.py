@@ -32,13 +32,16 @@ class Rig:
         self.armed, self.mode, self.sub, self.landed = False, 4, 3, 1
         self.connected, self.battery, self.low = True, 0.9, False
         self.vel: tuple[float, float, float] = (0.0, 0.0, 0.0)
+        self.hacc: float | None = None
+        self.vacc: float | None = None
 
     def step(self, t: float, feed: FeedSnapshot = CLEAR, **fields: Any) -> Decision:
         for name, value in fields.items():
             assert hasattr(self, name), name
             setattr(self, name, value)
         snapshot = VehicleSnapshot(t, self.connected, self.armed, self.mode, self.sub, self.landed, self.pos,
-                                   self.vel, self.battery, self.low)
+                                   self.vel, self.battery, self.low, horizontal_accuracy=self.hacc,
+                                   vertical_accuracy=self.vacc)
         return self.m.step(snapshot, feed)
 
 

@@ -1,0 +1,191 @@
+"""The pre-arm people check (wait on the ground, disarmed, then refuse), the landing margin that grows
+with PX4's reported position accuracy, the safe height, and the cap on emergency re-plans."""
+
+from __future__ import annotations
+
+from air.mission import Mission
+from air.mission_types import FeedSnapshot, Person, Setpoint, State
+from tests.mission_rig import (
+    ARM,
+    OFF,
+    RETREAT_PT,
+    UNKNOWN,
+    FakeSolver,
+    Rig,
+    causes,
+    config,
+    hovering,
+    kinds,
+    nope,
+    ok,
+    people,
+    to_prelanding,
+)
+
+
+def _to_arming(m: Mission, feed: FeedSnapshot) -> Rig:
+    rig = Rig(m)
+    rig.step(0.0, feed)
+    assert kinds(rig.step(1.25, feed)) == [OFF]
+    m.command_result(OFF, True, 1.25)
+    return rig
+
+
+def test_no_arming_with_someone_in_the_takeoff_zone_then_a_refusal() -> None:
+    m = Mission(config(takeoff_wait_s=10.0))
+    rig = _to_arming(m, people((3.5, 0.0)))  # within r_s + twice the margin (3.6 m)
+    d = rig.step(1.5, people((3.5, 0.0)), mode=6, sub=0)
+    assert d.commands == () and m.state is State.INIT
+    assert [e.cause for e in m.events].count("takeoff_wait") == 1
+    assert "not arming: person at 3.50 m from the pad, within 3.6 m" in m.events[-1].reason
+    assert rig.step(9.75, people((3.5, 0.0))).commands == ()
+    d = rig.step(10.0, people((3.5, 0.0)))
+    assert m.state is State.ABORTED and m.outcome == "aborted" and causes(d) == ["takeoff_refused"]
+    assert d.setpoint is None and not rig.armed
+
+
+def test_no_arming_on_an_unknown_feed() -> None:
+    m = Mission(config())
+    rig = _to_arming(m, UNKNOWN)
+    assert rig.step(1.5, UNKNOWN, mode=6, sub=0).commands == ()
+    assert "pad feed unknown" in m.events[-1].reason
+
+
+def test_arming_only_after_the_zone_has_been_clear_long_enough() -> None:
+    m = Mission(config(takeoff_clear_s=3.0))
+    rig = _to_arming(m, people((2.0, 0.0)))
+    rig.step(1.5, people((2.0, 0.0)), mode=6, sub=0)
+    assert rig.step(2.0).commands == ()  # clear from here
+    assert rig.step(4.75).commands == ()
+    assert rig.step(5.0, people((1.0, 1.0))).commands == ()  # back: the dwell starts again
+    assert rig.step(5.25).commands == ()
+    assert rig.step(8.0).commands == ()
+    assert kinds(rig.step(8.25)) == [ARM]
+
+
+def test_someone_heading_for_the_pad_blocks_arming() -> None:
+    m = Mission(config())
+    rig = _to_arming(m, people((8.0, 0.0)))
+    rig.step(1.5, people((8.0, 0.0)), mode=6, sub=0)
+    t, blocked = 1.5, False
+    while t < 2.75:  # 1.6 m/s straight at the pad, still 6 m away
+        t += 0.125
+        d = rig.step(t, people((8.0 - 1.6 * (t - 1.5), 0.0)))
+        assert d.commands == ()
+        blocked = blocked or "heading for the pad" in m.events[-1].reason
+    assert blocked
+
+
+def _hover_with_accuracy(m: Mission, hacc: float, vacc: float) -> Rig:
+    rig = hovering(m)
+    rig.hacc, rig.vacc = hacc, vacc
+    return rig
+
+
+def test_landing_margin_grows_with_the_reported_accuracy_and_the_safe_height_with_the_vertical() -> None:
+    solver = FakeSolver(ok(-1.0, 0.0))
+    m = Mission(config(hover_timeout_s=0.1, accuracy_k=2.0), solver=solver)
+    rig = _hover_with_accuracy(m, 0.5, 0.25)
+    d = rig.step(3.0, people((1.0, 0.0)), pos=RETREAT_PT)
+    assert m.state is State.EMERGENCY_LANDING and solver.problems == []  # climbing to 2.75 m first
+    assert d.setpoint == Setpoint((0.0, 0.0, -2.75))
+    d = rig.step(3.5, people((1.0, 0.0)), pos=(0.0, 0.0, -2.75))
+    assert [p.r_danger for p in solver.problems] == [0.5 + 0.3 + 2.0 * 0.5]
+    assert d.setpoint == Setpoint((-1.0, 0.0, -2.75)) and m.target_spot == (-1.0, 0.0)
+    assert m.events[-1].data["accuracy_m"] == 0.5
+
+
+def test_no_reported_accuracy_assumes_the_default() -> None:
+    solver = FakeSolver(nope())
+    m = Mission(config(hover_timeout_s=0.1, default_accuracy=1.0), solver=solver)
+    rig = to_prelanding(m)
+    d = rig.step(2.25, people((1.0, 0.0)))
+    assert m.state is State.RETREAT and d.setpoint == Setpoint((0.0, 0.0, -3.5))  # 2.5 m + the default 1 m
+    rig.step(2.5, people((1.0, 0.0)), pos=(0.0, 0.0, -3.5))
+    assert m.state is State.HOVER
+    rig.step(3.0, people((1.0, 0.0)))
+    assert [p.r_danger for p in solver.problems] == [0.5 + 0.3 + 2.0 * 1.0]
+    assert m.target_spot is None and m.outcome == "holding"
+
+
+def test_pad_zone_grows_with_the_accuracy() -> None:
+    m = Mission(config(accuracy_k=2.0))
+    rig = hovering(m)
+    rig.hacc = 1.5  # r_d + margin + 2 * 1.5 = 3.8 m > r_s
+    rig.step(3.0)
+    d = rig.step(4.5, people((3.5, 0.0)))
+    assert m.state is State.HOVER and d.events == ()  # 3.5 m is in the zone: no resume
+    d = rig.step(5.0, people((3.9, 0.0)))
+    d = rig.step(6.0, people((3.9, 0.0)))
+    assert m.state is State.PRELANDING and causes(d) == ["zone_clear"]
+
+
+def test_replans_are_capped_then_the_vehicle_holds_at_the_safe_height() -> None:
+    solver = FakeSolver(ok(-1.0, 0.0))
+    m = Mission(config(hover_timeout_s=0.1, replan_max=1), solver=solver)
+    rig = hovering(m)
+    rig.step(3.0, people((1.0, 0.0)), pos=RETREAT_PT)
+    assert m.target_spot == (-1.0, 0.0)
+    d = rig.step(4.0, people((1.0, 0.0), (-1.0, 0.25)), pos=RETREAT_PT)  # someone at the spot: re-plan 1
+    assert causes(d) == ["spot_unsafe", "spot_chosen"]
+    d = rig.step(5.0, people((1.0, 0.0), (-1.0, 0.25)), pos=RETREAT_PT)  # again: re-plan 2 > 1
+    assert causes(d) == ["spot_unsafe", "replans_exhausted"]
+    assert m.target_spot is None and m.outcome == "holding" and d.setpoint == Setpoint(RETREAT_PT)
+    rig.step(8.0, people((1.0, 0.0)), pos=RETREAT_PT)
+    assert len(solver.problems) == 2 and m.state is State.EMERGENCY_LANDING
+    rig.step(9.0)
+    d = rig.step(10.0)
+    assert m.state is State.PRELANDING and causes(d) == ["zone_clear"]
+
+
+class _Msg:
+    def __init__(self, kind: str, **fields) -> None:
+        self._kind = kind
+        self.__dict__.update(fields)
+
+    def get_type(self) -> str:
+        return self._kind
+
+    def get_srcSystem(self) -> int:
+        return 1
+
+    def get_srcComponent(self) -> int:
+        return 1
+
+
+class _NoLink:
+    def send(self, msg) -> None:
+        pass
+
+
+def test_vehicle_reads_the_estimator_accuracy_and_falls_back_to_gps() -> None:
+    from air.vehicle import ACCURACY_STALE_S, Px4Vehicle
+
+    vehicle = Px4Vehicle(_NoLink())
+    assert vehicle.snapshot(0.0).horizontal_accuracy is None
+    vehicle._handle(_Msg("GPS_RAW_INT", eph=150, epv=300, h_acc=0, v_acc=0), 1.0)
+    snap = vehicle.snapshot(1.0)
+    assert (snap.horizontal_accuracy, snap.vertical_accuracy) == (1.5, 3.0)  # eph / epv, cm
+    vehicle._handle(_Msg("GPS_RAW_INT", eph=150, epv=300, h_acc=1200, v_acc=2500), 1.5)
+    assert vehicle.accuracy(1.5) == (1.2, 2.5)  # h_acc / v_acc, mm, when given
+    vehicle._handle(_Msg("ESTIMATOR_STATUS", pos_horiz_accuracy=0.75, pos_vert_accuracy=float("nan")), 2.0)
+    assert vehicle.accuracy(2.0) == (0.75, 2.5)  # the estimator's wins; NaN: the GPS one stays
+    assert vehicle.accuracy(1.5 + ACCURACY_STALE_S + 0.1) == (0.75, None)
+    assert vehicle.accuracy(2.0 + ACCURACY_STALE_S + 0.1) == (None, None)  # stale: not reported
+
+
+def test_the_simulated_px4_sends_its_estimator_accuracy() -> None:
+    from pymavlink.dialects.v20 import common
+
+    from panodock.harness.px4 import telemetry as tm
+    from panodock.harness.px4.estimator import EstimatorNoise
+    from panodock.harness.px4.model import Px4Model
+
+    mav = common.MAVLink(None)
+    perfect, drifting = Px4Model(), Px4Model(noise=EstimatorNoise(0.8, 60.0, 0.5, 30.0))
+    assert tm.estimator_status(mav, perfect, 1.0).pos_horiz_accuracy == 0.0
+    status = tm.estimator_status(mav, drifting, 1.0)
+    assert abs(status.pos_horiz_accuracy - 0.8 * 2 ** 0.5) < 1e-6 and status.pos_vert_accuracy == 0.5
+    gps = tm.gps_raw_int(mav, drifting, 1.0)
+    assert (gps.h_acc, gps.v_acc, gps.eph) == (1131, 500, 113)
+    assert tm.MSG_ESTIMATOR_STATUS in tm.DEFAULT_RATES_HZ and tm.MSG_GPS_RAW_INT in tm.ENCODERS
