@@ -4,7 +4,8 @@ Xc: the pad; "in the zone": within ``r_scan`` of Xc, horizontally, or within
 ``r_danger + danger_margin + accuracy_k * accuracy`` of it when that is larger (accuracy: PX4's
 reported horizontal position accuracy, ``default_accuracy`` while none is reported: the vehicle
 is only known to be that near the pad); a tracked person whose straight path enters the zone
-within ``ZONE_HORIZON_S`` (about a climb out of the props' reach) counts as in it.
+within ``ZONE_HORIZON_S`` (about a climb out of the props' reach), walking faster than
+``ZONE_MIN_SPEED_MPS``, counts as in it.
 The safe height: ``retreat_alt`` above the pad plus PX4's reported vertical accuracy
 (:meth:`air.pad_geometry.PadGeometry.safe_d`); every wait with people near (retreat, hover, the
 emergency's approach and hover, HOLD) is at or above it, so neither the people nor a drifting
@@ -65,6 +66,7 @@ Decisions
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from air.approach import MotionEstimator, closest_approach
@@ -78,6 +80,7 @@ from air.pad_geometry import nearest_first
 
 Zone = list[tuple[float, Person]]
 ZONE_HORIZON_S = 2.0
+ZONE_MIN_SPEED_MPS = 0.25  # slower fitted speeds are a standing person's noise
 
 
 class LandingZone:
@@ -168,7 +171,8 @@ class LandingZone:
         for d, p in nearest_first(feed.persons, centre):
             if d > radius:
                 velocity = self._motion.velocity(p.track_id)
-                if velocity is None or closest_approach((p.north, p.east), velocity, pad, ZONE_HORIZON_S) > radius:
+                if (velocity is None or math.hypot(*velocity) < ZONE_MIN_SPEED_MPS
+                        or closest_approach((p.north, p.east), velocity, pad, ZONE_HORIZON_S) > radius):
                     continue
             zone.append((d, p))
         return zone

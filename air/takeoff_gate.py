@@ -5,9 +5,11 @@ twice the perception margin: within ``r_scan + 2 * danger_margin`` of the pad (a
 distance from the camera is biased by up to about two margins). Before asking ARM:
 
 * the feed must be known (no data is not "no people");
-* nobody seen within the take-off zone, and no tracked person whose straight path (velocity fitted
-  by :class:`air.approach.MotionEstimator`) comes within it in ``takeoff_horizon_s`` (the time
-  from arming until the props are above people's heads);
+* nobody seen within the take-off zone, and no tracked person walking (faster than
+  ``MIN_SPEED_MPS``) whose straight path (velocity fitted by :class:`air.approach.MotionEstimator`
+  over ``WINDOW_S``, long enough that a standing person's noise does not make a walker) comes
+  within it in ``takeoff_horizon_s`` (the time from arming until the props are above people's
+  heads);
 * all of that without a break for ``takeoff_clear_s`` (longer than an occlusion burst, so a
   person hidden for a moment is not taken for gone).
 
@@ -19,6 +21,7 @@ refuses to fly.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from air.approach import MotionEstimator, closest_approach
@@ -30,6 +33,8 @@ from air.pad_geometry import nearest_first
 
 GO, WAIT, REFUSE = "go", "wait", "refuse"
 LOG_EVERY_S = 5.0
+WINDOW_S = 2.0
+MIN_SPEED_MPS = 0.25
 
 
 class TakeoffGate:
@@ -38,7 +43,7 @@ class TakeoffGate:
     def __init__(self, config: MissionConfig, log: MissionLog) -> None:
         self._config = config
         self._log = log
-        self._motion = MotionEstimator()
+        self._motion = MotionEstimator(window_s=WINDOW_S, min_span_s=WINDOW_S / 2)
         self._clear = Dwell(config.takeoff_clear_s)
         self._since: float | None = None
         self._last_cause: str | None = None
@@ -98,7 +103,7 @@ class TakeoffGate:
                     {"nearest_m": r3(d), "track": p.track_id, "in_zone": len(near)})
         for p in feed.persons:
             velocity = self._motion.velocity(p.track_id)
-            if velocity is None:
+            if velocity is None or math.hypot(*velocity) < MIN_SPEED_MPS:
                 continue
             nearest = closest_approach((p.north, p.east), velocity, pad, self._config.takeoff_horizon_s)
             if nearest <= radius:

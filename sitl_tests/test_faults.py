@@ -18,7 +18,6 @@ from panodock.harness.sim.fault_matrix import (FaultCase, classify, degradation_
                                        run_fault_matrix)
 from panodock.harness.sim.fault_proxy import FaultModel, FaultPlan, FaultProxy, FaultSpecError, LinkFaults, parse_faults
 from panodock.harness.sim.scenario import load_scenario
-from tests.known_findings import beyond_known
 
 FEED_TIMEOUT_S = 0.5
 
@@ -138,7 +137,7 @@ def test_pad_outages_longer_than_the_feed_timeout_make_it_hold_then_resume():
 def test_a_bad_fcu_link_and_a_bad_pad_link_together_keep_the_person_safe():
     everything = "loss=0.3,delay=0.25,jitter=0.05,dup=0.05,reorder=0.05,corrupt=0.01"
     scenario, result = _run("person_stays", f"pad:{everything};fcu:{everything}")
-    assert beyond_known("person_stays", result.violations) == []
+    assert result.violations == []
     assert result.outcome == "landed" and result.min_person_distance_at_touchdown >= result.r_danger
     assert result.link_stats["fcu"]["dropped"] > 0 and result.link_stats["pad"]["dropped"] > 0
 
@@ -155,7 +154,7 @@ def test_the_cli_runs_with_faults_and_refuses_a_bad_spec(capsys, tmp_path):
     code = cli_main(["sim", "--scenario", "pilot_takeover", "--lockstep", "--json", "--log", str(log),
                      "--faults", "pad:loss=0.2;fcu:loss=0.1"])
     body = json.loads(capsys.readouterr().out)
-    assert body["outcome"] == "pilot" and beyond_known("pilot_takeover", body["violations"]) == []
+    assert body["outcome"] == "pilot" and body["violations"] == []
     assert code == (1 if body["violations"] else 0)  # the judge's known take-off finding makes it 1
     assert set(body["link"]["faults"]) == {"pad", "fcu"} and body["link"]["faults"]["pad"]["faults"] == "loss=0.2"
     records, problems = read_json_lines(log)
@@ -176,7 +175,7 @@ def test_a_small_fault_matrix_reports_every_run_and_writes_its_table():
     report = run_fault_matrix(scenarios=["pilot_takeover"], cases=cases, workers=1)
     # both runs are unsafe for the judge's known finding only: take-off with a person within r_s
     assert report["summary"]["runs"] == 2 and report["summary"]["unsafe"] == 2
-    assert all(beyond_known("pilot_takeover", r["unsafe"]) == [] for r in report["rows"])
+    assert all(r["unsafe"] == [] for r in report["rows"])
     assert [r["case"] for r in report["rows"]] == ["no faults", "pad outage 1 s"]
     text = matrix_markdown(report)
     assert "| pad outage 1 s | 1 | 1 |" in text and "**2 runs: 2 unsafe" in text

@@ -21,7 +21,6 @@ from panodock.params import ParamStore
 from panodock.harness.sim.closed_loop import Restart, RunOptions, run_scenario
 from panodock.harness.sim.scenario import load_scenario
 from panodock.harness.sim.safety import is_safety, rule_of
-from tests.known_findings import beyond_known
 
 FEED_TIMEOUT_S = 0.5
 REACTION_S = 0.15  # two 20 Hz ticks and the pad's 50 ms latency
@@ -63,7 +62,7 @@ def test_pad_killed_during_the_landing_holds_within_the_feed_timeout_then_lands_
 def test_pad_restarted_faster_than_the_feed_timeout_still_lands(simulated):
     scenario = load_scenario("person_leaves")
     result = run_scenario(scenario, RunOptions(seed=1, restarts=(Restart("pad", "HOVER", 1.0, 0.2),)))
-    assert beyond_known("person_leaves", result.violations) == [] and result.outcome == "landed"
+    assert result.violations == [] and result.outcome == "landed"
     killed, started = _restart_times(result, "pad")
     assert started - killed == pytest.approx(0.2, abs=0.11)
     assert result.link_stats["frames_received"] > 300  # the new pad's frames (counter from 0) are taken
@@ -73,7 +72,7 @@ def test_air_unit_restarted_in_flight_does_not_take_control_back_from_px4s_fails
     scenario = load_scenario("person_stays")
     result = run_scenario(scenario, RunOptions(seed=1, restarts=(Restart("air", "HOVER", 2.0, 1.0),)))
     killed, started = _restart_times(result, "air")
-    assert beyond_known("person_stays", result.violations) == [] and result.touchdown is None
+    assert result.violations == [] and result.touchdown is None
     second = [e for e in result.events if e.get("t", -1) >= started]
     assert [(e["from"], e["to"], e["cause"]) for e in _transitions(result, started)] == \
         [("INIT", "ABORTED", "airborne_start_not_offboard")]

@@ -1,5 +1,5 @@
-"""Every built-in scenario, air unit + simulated pad + PX4 over real UDP: outcome and no violation but the
-judge's documented findings (tests/known_findings.py)."""
+"""Every built-in scenario, air unit + simulated pad + PX4 over real UDP: outcome, and no breach of the
+independent judge's rules at all."""
 
 from __future__ import annotations
 
@@ -9,7 +9,6 @@ from panodock.harness.sim.closed_loop import SIM_HOOKS, RunOptions, run_scenario
 from panodock.harness.sim.pad_world import PadWorld
 from panodock.harness.sim.result import expectation_problems
 from panodock.harness.sim.scenario import builtin_names, load_scenario
-from tests.known_findings import beyond_known
 
 
 @pytest.mark.parametrize("name", builtin_names())
@@ -18,7 +17,7 @@ def test_scenario_over_real_sockets(name, fcu_url):
     if fcu_url and any(e.action in SIM_HOOKS for e in scenario.events):
         pytest.skip(f"{name} needs simulator hooks ({', '.join(SIM_HOOKS)}) that a real vehicle lacks")
     result = run_scenario(scenario, RunOptions(seed=1, lockstep=fcu_url is None, fcu_url=fcu_url))
-    assert beyond_known(name, result.violations) == [], result.events[-5:]
+    assert result.violations == [], result.events[-5:]
     assert expectation_problems(result, scenario.expect) == []
     pad_stats = result.link_stats["pad"]
     assert result.link_stats["frames_received"] > 0
@@ -36,7 +35,7 @@ def test_alpha_flag_changes_the_spot(fcu_url):
     distances = []
     for alpha in (0.0, 2.0):
         result = run_scenario(scenario, RunOptions(seed=1, alpha=alpha))
-        assert beyond_known("two_people_alpha", result.violations) == [] and result.target_spot is not None
+        assert result.violations == [] and result.target_spot is not None
         spot = result.target_spot
         distances.append(((spot[0] - near_person[0]) ** 2 + (spot[1] - near_person[1]) ** 2) ** 0.5)
     assert distances[1] > distances[0] + 0.05
@@ -48,7 +47,7 @@ def test_camera_perception_through_the_ground_pipeline(name, fcu_url):
     scenario = load_scenario(name)
     result = run_scenario(scenario, RunOptions(seed=2, lockstep=fcu_url is None, fcu_url=fcu_url,
                                                perception="camera"))
-    assert beyond_known(name, result.violations) == []
+    assert result.violations == []
     assert expectation_problems(result, scenario.expect) == []
 
 
@@ -57,7 +56,7 @@ def test_camera_perception_with_the_shipped_detector_network(fcu_url):
     scenario = load_scenario("person_stays")
     result = run_scenario(scenario, RunOptions(seed=2, lockstep=fcu_url is None, fcu_url=fcu_url,
                                                perception="camera", detector="yolo"))
-    assert beyond_known("person_stays", result.violations) == []
+    assert result.violations == []
     assert expectation_problems(result, scenario.expect) == []
 
 

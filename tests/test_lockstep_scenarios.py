@@ -11,16 +11,14 @@ from panodock.harness.sim.lockstep_loop import run_lockstep
 from panodock.harness.sim.monte_carlo import run_monte_carlo
 from panodock.harness.sim.pad_world import PadWorld
 from panodock.harness.sim.result import expectation_problems
-from panodock.harness.sim.safety import rule_of
 from panodock.harness.sim.scenario import builtin_names, load_scenario
-from tests.known_findings import KNOWN_AIR_UNIT_FINDINGS
 
 
 @pytest.mark.parametrize("name", builtin_names())
 def test_builtin_scenario_meets_its_expectation(name):
     scenario = load_scenario(name)
     result = run_lockstep(scenario, seed=0, mission_factory=Mission)
-    assert {rule_of(v) for v in result.violations} == KNOWN_AIR_UNIT_FINDINGS.get(name, set()), result.violations
+    assert result.violations == [], result.violations
     assert expectation_problems(result, scenario.expect) == []
 
 
@@ -35,14 +33,12 @@ def test_alpha_moves_the_spot_away_from_the_person_nearest_the_pad():
     assert distances[0] < distances[1] < distances[2]
 
 
-def test_small_monte_carlo_batch_breaks_only_the_known_rules():
+def test_small_monte_carlo_batch_breaks_no_rule():
     report = run_monte_carlo(24, seed=7, algorithm="ours", workers=1)
     assert report["runs"] == 24 and report["crashed"] == 0 and report["liveness_failures"] == 0
-    # the easy world's findings: take-off with people within r_s (11 runs), 2 of them with someone
-    # within r_d of the spinning props while still on the ground; nothing else
-    assert report["by_rule"] == {"takeoff_near_person": 11, "prop_exposure": 2}
-    assert report["safety_violations"] == 11 and report["safety_rate_upper95"] == pytest.approx(0.64244, abs=1e-5)
-    assert report["landed"] + report["holding"] + report["pilot"] == 24
+    # the easy world: runs with someone within r_s at the start wait on the ground and refuse
+    assert report["by_rule"] == {} and report["safety_violations"] == 0
+    assert report["landed"] + report["holding"] + report["pilot"] + report["aborted"] == 24
 
 
 def test_the_world_is_a_parameter():

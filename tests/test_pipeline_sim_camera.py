@@ -10,7 +10,6 @@ import pytest
 from panodock.harness.sim.camera import CameraPerception
 from panodock.harness.sim.pad_world import PadWorld
 from panodock.harness.sim.scenario import load_scenario
-from tests.known_findings import beyond_known
 
 
 def test_perceive_reports_the_worlds_people_where_they_are():
@@ -67,6 +66,6 @@ def test_closed_loop_with_camera_perception_lands_away_from_the_person():
         return CameraPerception(world, seed=0, size=(256, 256), rate_hz=10.0).perceive
 
     result = run_lockstep(load_scenario("person_stays"), seed=0, mission_factory=Mission, perception=camera)
-    assert result.outcome == "landed" and beyond_known("person_stays", result.violations) == []
+    assert result.outcome == "landed" and result.violations == []
     assert "EMERGENCY_LANDING" in result.states
     assert result.min_person_distance_at_touchdown >= 0.5  # r_d
