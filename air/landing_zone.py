@@ -6,6 +6,9 @@ reported horizontal position accuracy, ``default_accuracy`` while none is report
 is only known to be that near the pad); a tracked person whose straight path enters the zone
 within ``ZONE_HORIZON_S`` (about a climb out of the props' reach), walking faster than
 ``ZONE_MIN_SPEED_MPS``, counts as in it.
+A person no longer reported who was last seen in the zone did not walk out of the camera's view:
+they are hidden (an occlusion burst outlasts the ground tracker's hold), so the landing zone keeps
+them where they were last seen for ``hidden_hold_s`` more (for the zone, the spot and its watch).
 The safe height: ``retreat_alt`` above the pad plus PX4's reported vertical accuracy
 (:meth:`air.pad_geometry.PadGeometry.safe_d`); every wait with people near (retreat, hover, the
 emergency's approach and hover, HOLD) is at or above it, so neither the people nor a drifting
@@ -76,7 +79,7 @@ from air.flight import Flight, StatePlan
 from air.landing_spot import LandingSpots, Solver
 from air.mission_log import r3, r3p
 from air.mission_types import CommandKind, FeedSnapshot, Person, Point3, Setpoint, State, VehicleSnapshot
-from air.pad_geometry import nearest_first
+from air.pad_geometry import horizontal_distance, nearest_first
 
 Zone = list[tuple[float, Person]]
 ZONE_HORIZON_S = 2.0
@@ -103,15 +106,16 @@ class LandingZone:
         self._lowbat_noted = False
         self._hover_feed_known = True
         self._motion = MotionEstimator()
+        self._seen: dict[int, tuple[float, Person]] = {}
         self._log.on_enter(self._entered)
         self.plan = StatePlan(
             logic={
-                State.PRELANDING: self._logic_prelanding,
-                State.RETREAT: self._logic_hover,
-                State.HOVER: self._logic_hover,
-                State.EMERGENCY_LANDING: self._logic_emergency,
-                State.LANDING: self._logic_watched_landing,
-                State.HOLD: self._logic_hold,
+                State.PRELANDING: self._remembering(self._logic_prelanding),
+                State.RETREAT: self._remembering(self._logic_hover),
+                State.HOVER: self._remembering(self._logic_hover),
+                State.EMERGENCY_LANDING: self._remembering(self._logic_emergency),
+                State.LANDING: self._remembering(self._logic_watched_landing),
+                State.HOLD: self._remembering(self._logic_hold),
             },
             aim={
                 State.PRELANDING: lambda v: Setpoint(self._geometry.prelanding_point()),
@@ -138,6 +142,33 @@ class LandingZone:
     def _observe(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
         if feed.known:
             self._motion.update(vehicle.t, feed.persons)
+
+    def _remembering(self, logic):
+        """``logic`` given the feed with the hidden persons added (see the module docstring)."""
+        def with_memory(vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
+            logic(vehicle, self._with_hidden(vehicle, feed))
+        return with_memory
+
+    def _with_hidden(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> FeedSnapshot:
+        if not feed.known or self._geometry.centre is None:
+            return feed
+        t, centre, radius = vehicle.t, self._geometry.centre, self._zone_radius(vehicle)
+        reported = set()
+        for p in feed.persons:
+            reported.add(p.track_id)
+            self._seen[p.track_id] = (t, p)
+        hidden = []
+        for track_id, (seen_t, p) in list(self._seen.items()):
+            if track_id in reported:
+                continue
+            inside = horizontal_distance((p.north, p.east), centre) <= radius
+            if t - seen_t > self._config.hidden_hold_s or not inside:
+                del self._seen[track_id]
+            else:
+                hidden.append(p)
+        if not hidden:
+            return feed
+        return FeedSnapshot(True, feed.reason, feed.persons + tuple(hidden), feed.age_s, feed.frame_seq)
 
     def _entered(self, new: State, old: State) -> None:
         if not (old is State.RETREAT and new is State.HOVER):

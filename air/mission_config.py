@@ -64,7 +64,9 @@ class MissionConfig:
     Set by no parameter: ``stream_warmup_s``, how long setpoints stream before OFFBOARD is asked;
     ``below_ground_m``, how far below the ground the final descent setpoint goes, so PX4's land
     detector fires; ``replan_interval_s``, the least time between two landing-spot solves;
-    ``danger_threshold``, the paper variant's danger-message count (300 = 15 s at 20 Hz).
+    ``danger_threshold``, the paper variant's danger-message count (300 = 15 s at 20 Hz);
+    ``hidden_hold_s``, how long a person who stopped being reported while in the landing zone is
+    still taken to be where last seen (hidden, not gone: occlusion bursts outlast the tracker's hold).
     ``takeoff_*``: the pre-arm people check (clear dwell, bounded wait, prediction horizon).
     ``accuracy_k`` times PX4's reported horizontal accuracy (``default_accuracy`` while none is
     reported) is added to every landing margin; ``replan_max`` caps the emergency re-plans.
@@ -99,6 +101,7 @@ class MissionConfig:
     stream_warmup_s: float = 1.2
     below_ground_m: float = 0.5
     replan_interval_s: float = 1.0
+    hidden_hold_s: float = 5.0
     danger_threshold: int = 300
 
     @classmethod
@@ -124,6 +127,7 @@ class MissionConfig:
                      "below_ground_m", "replan_interval_s", "takeoff_wait_s"):
             set_field(self, name, positive(getattr(self, name), f"MissionConfig.{name}"))
         for name in ("r_danger", "danger_margin", "alpha", "clear_dwell_s", "stream_warmup_s", "takeoff_clear_s",
+                     "hidden_hold_s",
                      "takeoff_horizon_s", "accuracy_k", "default_accuracy"):
             set_field(self, name, non_negative(getattr(self, name), f"MissionConfig.{name}"))
         set_field(self, "retreat_offset", vector(self.retreat_offset, 2, "MissionConfig.retreat_offset"))

@@ -38,7 +38,8 @@ TABLE = {
     "replan_max": "PDA_REPLAN_MAX",
 }
 FROM_THE_CALLER = ("pad_position", "waypoints")
-NO_PARAMETER = {"stream_warmup_s": 1.2, "below_ground_m": 0.5, "replan_interval_s": 1.0, "danger_threshold": 300}
+NO_PARAMETER = {"stream_warmup_s": 1.2, "below_ground_m": 0.5, "replan_interval_s": 1.0, "hidden_hold_s": 5.0,
+                "danger_threshold": 300}
 PX4_DEFAULTS = {"COM_OF_LOSS_T": 1.0, "MPC_LAND_SPEED": 0.7, "COM_OBL_RC_ACT": 5}
 
 

@@ -189,3 +189,24 @@ def test_the_simulated_px4_sends_its_estimator_accuracy() -> None:
     gps = tm.gps_raw_int(mav, drifting, 1.0)
     assert (gps.h_acc, gps.v_acc, gps.eph) == (1131, 500, 113)
     assert tm.MSG_ESTIMATOR_STATUS in tm.DEFAULT_RATES_HZ and tm.MSG_GPS_RAW_INT in tm.ENCODERS
+
+
+def test_a_person_hidden_in_the_zone_is_still_there_for_a_while() -> None:
+    m = Mission(config(hidden_hold_s=5.0))
+    rig = hovering(m, person=(0.25, 0.0))
+    rig.step(3.0)  # not reported any more, last seen 0.25 m from the pad: hidden, not gone
+    d = rig.step(4.5)
+    assert m.state is State.HOVER and d.events == ()
+    assert rig.step(7.5).events == ()  # last seen at 2.5: 5 s ago, still hidden
+    rig.step(7.75)  # more than 5 s: gone, the clear dwell starts
+    d = rig.step(8.75)
+    assert m.state is State.PRELANDING and causes(d) == ["zone_clear"]
+
+
+def test_a_person_who_walks_out_of_the_zone_is_not_remembered() -> None:
+    m = Mission(config(hidden_hold_s=5.0))
+    rig = hovering(m, person=(1.0, 0.0))
+    rig.step(2.75, people((4.0, 0.0)))  # last seen outside the zone
+    rig.step(3.0)
+    d = rig.step(4.0)
+    assert m.state is State.PRELANDING and causes(d) == ["zone_clear"]
