@@ -3,17 +3,21 @@ interface of PadWorld.perceive, and a lockstep closed-loop run that lands away f
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import pytest
 
 from panodock.harness.sim.camera import CameraPerception
 from panodock.harness.sim.pad_world import PadWorld
-from panodock.harness.sim.scenario import load_scenario
+from panodock.harness.sim.scenario import PersonPath, load_scenario
 
 
 def test_perceive_reports_the_worlds_people_where_they_are():
-    world = PadWorld(load_scenario("two_people_alpha"), seed=1)
+    # the paper's two-people setting with both people already where they stand (the scenario lets
+    # them arrive after the take-off)
+    people = (PersonPath(1, ((0.0, 0.9, 0.0),)), PersonPath(2, ((0.0, 0.0, 2.5),)))
+    world = PadWorld(dataclasses.replace(load_scenario("two_people_alpha"), people=people), seed=1)
     camera = CameraPerception(world, seed=1, size=(320, 320))
     for k in range(6):
         persons = camera.perceive(k / 30)
