@@ -60,7 +60,8 @@ def test_air_process_lands_on_a_clear_pad(tmp_path):
 
 
 def test_sigterm_mid_flight_leaves_px4_in_hold(tmp_path):
-    vehicle, pad, proc, log = _start(tmp_path, [{"id": 1, "path": [[0, 1.5, 0.0]]}])
+    arrives = {"id": 1, "start_on": "PRELANDING", "path": [[0, 6.0, 0.0], [3, 1.5, 0.0]]}  # after the take-off
+    vehicle, pad, proc, log = _start(tmp_path, [arrives])
     try:
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline and not (log.exists() and '"to": "HOVER"' in log.read_text()):
