@@ -258,11 +258,11 @@ class Flight:
                 self.commands.ask(CommandKind.SET_OFFBOARD, f"setpoints streamed for {t - self._stream_since:.2f} s", t)
             return
         if not vehicle.armed:
-            verdict = self._gate.check(feed, self.geometry.require_centre())
+            verdict = self._gate.check(vehicle, feed, self.geometry.require_centre())
             if verdict == REFUSE:
                 self.log.go(State.ABORTED, f"take-off refused after waiting {cfg.takeoff_wait_s:g} s on the ground: "
                             f"{self._gate.reason}; not flying", "takeoff_refused",
-                            {"waited_s": cfg.takeoff_wait_s, "radius_m": self._gate.radius})
+                            {"waited_s": cfg.takeoff_wait_s, "radius_m": self._gate.last_radius})
                 return
             if verdict != GO:
                 return

@@ -1,8 +1,11 @@
 """The pre-arm people check (pure): nobody near the pad, nor heading there, before the motors spin.
 
 The vehicle arms and takes off beside the pad camera, so the take-off zone is the scan zone and
-twice the perception margin: within ``r_scan + 2 * danger_margin`` of the pad (a person's
-distance from the camera is biased by up to about two margins). Before asking ARM:
+twice the perception margin (a person's distance from the camera is biased by up to about two
+margins) and PX4's reported horizontal accuracy once (while it climbs, the vehicle drifts from
+the pad by as much as its estimate has drifted since boot): within
+``r_scan + 2 * danger_margin + accuracy`` of the pad (``default_accuracy`` while none is
+reported). Before asking ARM:
 
 * the feed must be known (no data is not "no people");
 * nobody seen within the take-off zone, and no tracked person walking (faster than
@@ -28,7 +31,7 @@ from air.approach import MotionEstimator, closest_approach
 from air.dwell import Dwell
 from air.mission_config import MissionConfig
 from air.mission_log import MissionLog, r3
-from air.mission_types import FeedSnapshot, Point3
+from air.mission_types import FeedSnapshot, Point3, VehicleSnapshot
 from air.pad_geometry import nearest_first
 
 GO, WAIT, REFUSE = "go", "wait", "refuse"
@@ -49,30 +52,33 @@ class TakeoffGate:
         self._last_cause: str | None = None
         self._logged_at: float | None = None
         self.reason = ""
+        self.last_radius = config.r_scan
 
     def start(self, t: float) -> None:
         """The wait starts at ``t`` (the first step on the ground)."""
         if self._since is None:
             self._since = t
 
-    @property
-    def radius(self) -> float:
+    def radius(self, vehicle: VehicleSnapshot) -> float:
         """The take-off zone around the pad (metres)."""
-        return self._config.r_scan + 2.0 * self._config.danger_margin
+        cfg = self._config
+        accuracy = cfg.default_accuracy if vehicle.horizontal_accuracy is None else vehicle.horizontal_accuracy
+        return cfg.r_scan + 2.0 * cfg.danger_margin + accuracy
 
-    def check(self, feed: FeedSnapshot, centre: Point3) -> str:
+    def check(self, vehicle: VehicleSnapshot, feed: FeedSnapshot, centre: Point3) -> str:
         """GO, WAIT or REFUSE at the log's time."""
         t, cfg = self._log.t, self._config
         if self._since is None:
             self._since = t
-        cause, text, data = self._blocker(feed, centre)
+        self.last_radius = radius = self.radius(vehicle)
+        cause, text, data = self._blocker(feed, centre, radius)
         if cause is None:
             clear_for = self._clear.hold(True, t)
             if self._clear.enough(clear_for):
                 return GO
             if self._may_log("settling"):
                 self._log.note(f"take-off zone clear: waiting {cfg.takeoff_clear_s:g} s clear before arming",
-                               "takeoff_zone_settling", {"radius_m": r3(self.radius)})
+                               "takeoff_zone_settling", {"radius_m": r3(radius)})
             return WAIT
         self._clear.stop()
         waited = t - self._since
@@ -91,11 +97,11 @@ class TakeoffGate:
         self._last_cause, self._logged_at = cause, t
         return True
 
-    def _blocker(self, feed: FeedSnapshot, centre: Point3) -> tuple[str | None, str, dict[str, Any]]:
+    def _blocker(self, feed: FeedSnapshot, centre: Point3, radius: float) -> tuple[str | None, str, dict[str, Any]]:
         if not feed.known:
             return "feed_unknown", f"pad feed unknown ({feed.reason})", {"feed_reason": feed.reason}
         self._motion.update(self._log.t, feed.persons)
-        radius, pad = self.radius, (centre[0], centre[1])
+        pad = (centre[0], centre[1])
         near = [(d, p) for d, p in nearest_first(feed.persons, pad) if d <= radius]
         if near:
             d, p = near[0]
