@@ -410,8 +410,9 @@ class LandingZone:
         if self._landing_on_pad:
             zone = self._zone(feed, vehicle)
             if zone:
-                self._enter_retreat(vehicle, f"person at {zone[0][0]:.2f} m in the zone ({self._zone_radius(vehicle):g} "
-                                    "m) during the descent: landing aborted, climbing back", "landing_aborted",
+                radius = self._zone_radius(vehicle)
+                self._enter_retreat(vehicle, f"person at {zone[0][0]:.2f} m in the zone ({radius:g} m) during the "
+                                    "descent: landing aborted, climbing back", "landing_aborted",
                                     self._zone_data(feed, zone), climb=True)
             return
         self._watch_spot(vehicle, feed, target)
