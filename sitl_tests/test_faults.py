@@ -125,13 +125,14 @@ def test_heavy_loss_and_delay_on_the_pad_link_still_lands_on_the_pad_safely():
 def test_pad_outages_longer_than_the_feed_timeout_make_it_hold_then_resume():
     scenario, result = _run("clear", "pad:outage=3,every=8,at=4")
     assert result.violations == [] and result.outcome == "landed" and result.touchdown is not None
-    holds = [e for e in _transitions(result) if e["to"] == "HOLD"]
+    transitions = _transitions(result)
+    holds = [(before, e) for before, e in zip(transitions, transitions[1:]) if e["to"] == "HOLD"]
     assert holds, result.states
-    for hold in holds:  # within the feed timeout of an outage start (plus two 20 Hz ticks and the latency)
-        since_outage = (hold["t"] - 4.0) % 8.0
-        assert since_outage <= FEED_TIMEOUT_S + 0.15, hold
-    resumed = [e for e in _transitions(result) if e["from"] == "HOLD"]
-    assert all(e["reason"].startswith("pad feed known again") for e in resumed) and len(resumed) == len(holds)
+    for before, hold in holds:  # within the feed timeout of an outage start (plus two 20 Hz ticks and the
+        since_outage = (hold["t"] - 4.0) % 8.0  # latency), or at once on entering a state during an outage
+        assert since_outage <= FEED_TIMEOUT_S + 0.15 or hold["t"] - before["t"] <= 0.15, hold
+    resumed = [e for e in transitions if e["from"] == "HOLD"]
+    assert all(e["reason"].startswith("pad feed known") for e in resumed) and len(resumed) == len(holds)
 
 
 def test_a_bad_fcu_link_and_a_bad_pad_link_together_keep_the_person_safe():
@@ -173,12 +174,11 @@ def test_a_small_fault_matrix_reports_every_run_and_writes_its_table():
              FaultCase("pad outage 1 s", "pad outage", FaultPlan(pad=LinkFaults(outage_s=1.0, outage_every_s=8.0,
                                                                                outage_at_s=4.0))))
     report = run_fault_matrix(scenarios=["pilot_takeover"], cases=cases, workers=1)
-    # both runs are unsafe for the judge's known finding only: take-off with a person within r_s
-    assert report["summary"]["runs"] == 2 and report["summary"]["unsafe"] == 2
+    assert report["summary"]["runs"] == 2 and report["summary"]["unsafe"] == 0
     assert all(r["unsafe"] == [] for r in report["rows"])
     assert [r["case"] for r in report["rows"]] == ["no faults", "pad outage 1 s"]
     text = matrix_markdown(report)
-    assert "| pad outage 1 s | 1 | 1 |" in text and "**2 runs: 2 unsafe" in text
+    assert "| pad outage 1 s | 1 | 0 |" in text and "**2 runs: 0 unsafe" in text
 
 
 def test_runs_are_judged_unsafe_only_for_safety_rules_crashes_and_aborts_in_flight():

@@ -53,7 +53,7 @@ def test_pad_killed_during_the_landing_holds_within_the_feed_timeout_then_lands_
     after = _transitions(result, killed)
     assert after[0]["from"] == "LANDING" and after[0]["to"] == "HOLD"
     assert after[0]["t"] - killed <= FEED_TIMEOUT_S + REACTION_S
-    assert after[1]["from"] == "HOLD" and after[1]["reason"].startswith("pad feed known again")
+    assert after[1]["from"] == "HOLD" and after[1]["reason"].startswith("pad feed known")
     assert started <= after[1]["t"] <= started + 1.0  # resumes on the restarted pad's first data
     assert [e["to"] for e in after[1:]] == ["PRELANDING", "LANDING", "LANDED"]
     assert result.outcome == "landed" and abs(result.touchdown[0]) < 0.35 and abs(result.touchdown[1]) < 0.35
@@ -68,37 +68,38 @@ def test_pad_restarted_faster_than_the_feed_timeout_still_lands(simulated):
     assert result.link_stats["frames_received"] > 300  # the new pad's frames (counter from 0) are taken
 
 
-def test_air_unit_restarted_in_flight_does_not_take_control_back_from_px4s_failsafe(simulated):
+def test_air_unit_restarted_in_flight_takes_the_flight_back_from_px4s_hold(simulated):
     scenario = load_scenario("person_stays")
     result = run_scenario(scenario, RunOptions(seed=1, restarts=(Restart("air", "HOVER", 2.0, 1.0),)))
     killed, started = _restart_times(result, "air")
-    assert result.violations == [] and result.touchdown is None
+    assert result.violations == []
     second = [e for e in result.events if e.get("t", -1) >= started]
-    assert [(e["from"], e["to"], e["cause"]) for e in _transitions(result, started)] == \
-        [("INIT", "ABORTED", "airborne_start_not_offboard")]
-    assert not [e for e in second if e.get("event") == "command"]  # no arm, no take-off, nothing
-    assert result.outcome == "aborted"
-    assert result.track.vehicle[-1][2] < -1.5  # still up there, in PX4's hands
+    (takeback,) = [e for e in second if e.get("cause") == "airborne_start_takeback"]
+    assert takeback["data"]["main_mode"] == 4  # PX4's Hold (COM_OBL_RC_ACT 5, set by the first boot's preflight)
+    steps = [(e["from"], e["to"], e["cause"]) for e in _transitions(result, started)]
+    assert steps[0] == ("INIT", "HOLD", "takeback_hold") and steps[1][:2] == ("HOLD", "PRELANDING")
+    assert [e["kind"] for e in second if e.get("event") == "command"][:1] == ["set_offboard"]  # no arm, no take-off
+    assert result.outcome == "landed" and result.min_person_distance_at_touchdown >= result.r_danger
 
 
-def test_air_unit_restarted_while_px4_still_flies_offboard_holds_and_never_takes_off(simulated, tmp_path):
+def test_air_unit_restarted_while_px4_still_flies_offboard_holds_then_lands(simulated, tmp_path):
     log = tmp_path / "air.jsonl"
     scenario = load_scenario("clear")
     result = run_scenario(scenario, RunOptions(seed=1, event_log=log, px4_params=(("COM_OF_LOSS_T", 5.0),),
                                                restarts=(Restart("air", "PRELANDING", 0.5, 1.0),)))
     killed, started = _restart_times(result, "air")
     # holding for good (the operator decides) is a liveness failure by the judge's bound, not a breach
-    assert [v for v in result.violations if is_safety(rule_of(v))] == [] and result.touchdown is None
+    assert [v for v in result.violations if is_safety(rule_of(v))] == []
     after = _transitions(result, started)
-    assert [(e["from"], e["to"], e["cause"]) for e in after] == [("INIT", "HOLD", "airborne_start_offboard")]
-    hold_height = -after[0]["data"]["position"][2]
-    heights = [-p[2] for t, p in zip(result.track.t, result.track.vehicle) if t > after[0]["t"] + 1.0]
-    assert heights and max(abs(h - hold_height) for h in heights) < 0.3  # holds where it was
-    assert result.outcome == "holding"
+    assert [(e["from"], e["to"], e["cause"]) for e in after][:2] == [("INIT", "HOLD", "takeback_hold"),
+                                                                      ("HOLD", "PRELANDING", "feed_known")]
+    assert not [e for e in result.events if e.get("t", -1) >= started and e.get("event") == "command"
+                and e["kind"] in ("arm", "set_offboard")]  # already in OFFBOARD and armed: never takes off
+    assert result.outcome == "landed"
     records, problems = read_json_lines(log)  # the event log has both boots
     summary = summarize(records, problems)
     assert len(summary.boots) == 2 and summary.boots[0].last_state == "PRELANDING"
-    assert summary.outcome == "holding"
+    assert summary.outcome == "landed"
 
 
 _SAVER = r"""
