@@ -67,7 +67,7 @@ from air.mission_types import (
     VehicleSnapshot,
 )
 from air.pad_geometry import PadGeometry
-from air.takeoff_gate import GO, REFUSE, TakeoffGate
+from air.takeoff_gate import GO, ON_GROUND_M, REFUSE, TakeoffGate
 from panodock.px4 import (AIRBORNE_LANDED_STATES, LANDED_STATE_ON_GROUND, MAIN_AUTO, MAIN_OFFBOARD,
                           SUB_AUTO_LOITER)
 
@@ -116,6 +116,7 @@ class Flight:
         self._hold_resume: State | None = None
         self._hold_settle = False
         self._takeback = False
+        self._takeoff_abort = False
         self._gate = TakeoffGate(config, self.log)
         self._logic: dict[State, Logic] = {
             State.INIT: self._logic_init,
@@ -126,7 +127,8 @@ class Flight:
         }
         self._aim: dict[State, Aim] = {
             State.INIT: lambda v: None if self._home is None else Setpoint(self._home),
-            State.TAKEOFF: lambda v: Setpoint(self.geometry.takeoff_point()),
+            State.TAKEOFF: lambda v: Setpoint(self._home if self._takeoff_abort and self._home is not None
+                                              else self.geometry.takeoff_point()),
             State.MISSION: lambda v: Setpoint(self.geometry.waypoint_point(self._waypoint_index)),
             State.LANDING: lambda v: self.descent.aim(),
             State.HOLD: lambda v: None if self._hold_point is None else Setpoint(self._hold_point),
@@ -223,6 +225,9 @@ class Flight:
             data = {"landed_state": vehicle.landed_state}
             if state is State.LANDING:
                 self.log.go(State.LANDED, "disarmed on the ground: landed", "disarmed", data)
+            elif state is State.TAKEOFF and self._takeoff_abort:
+                self.log.go(State.ABORTED, "disarmed on the ground: take-off aborted, not flying", "takeoff_aborted",
+                            data)
             elif vehicle.landed_state == LANDED_STATE_ON_GROUND and self.descent.happened:
                 self.log.go(State.LANDED, f"disarmed on the ground during {state.value} (PX4 disarms a vehicle "
                             "that has landed): landed where it stands", "disarmed", data)
@@ -340,6 +345,8 @@ class Flight:
 
     # ------------------------------------------------------------------------ TAKEOFF, MISSION
     def _logic_takeoff(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
+        if self._abort_takeoff(vehicle, feed):
+            return
         if self._battery_cuts_short(vehicle):
             return
         if self.geometry.reached(vehicle, self.geometry.takeoff_point()):
@@ -350,6 +357,32 @@ class Flight:
             else:
                 self.log.go(State.PRELANDING, "take-off height reached, no waypoints: pre-landing", "takeoff_done",
                             data)
+
+    def _abort_takeoff(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> bool:
+        """Someone in or heading into the take-off zone while still on the ground (PX4 says so, and
+        below ``ON_GROUND_M``): disarm there. Lifted off before PX4 disarms: climb on."""
+        t = self.log.t
+        assert vehicle.position is not None
+        height = self.geometry.require_centre()[2] - vehicle.position[2]
+        on_ground = vehicle.landed_state == LANDED_STATE_ON_GROUND and height < ON_GROUND_M
+        if self._takeoff_abort and not on_ground:  # lifted off before PX4 disarmed: out of reach is up
+            self._takeoff_abort = False
+            self.log.note("the vehicle lifted off before PX4 disarmed it: climbing on, out of reach",
+                          "takeoff_abort_failed", {"height_m": round(height, 3), "landed_state": vehicle.landed_state})
+            return False
+        if not self._takeoff_abort:
+            if not on_ground or self._home is None:
+                return False
+            why = self._gate.blocked(vehicle, feed, self.geometry.require_centre())
+            if why is None:
+                return False
+            self._takeoff_abort = True
+            self.log.note(f"{why} while still on the ground ({height:.2f} m): aborting the take-off, disarming",
+                          "takeoff_abort", {"height_m": round(height, 3)})
+        slot = self.commands.slot(CommandKind.DISARM)
+        if slot.due(t):
+            self.commands.ask(CommandKind.DISARM, "take-off aborted on the ground", t)
+        return True
 
     def _logic_mission(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
         if self._battery_cuts_short(vehicle):

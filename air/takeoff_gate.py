@@ -16,6 +16,10 @@ reported). Before asking ARM:
 * all of that without a break for ``takeoff_clear_s`` (longer than an occlusion burst, so a
   person hidden for a moment is not taken for gone).
 
+After arming, while the vehicle is still on the ground (PX4's landed state, and below
+``ON_GROUND_M``), someone entering or heading into the zone aborts the take-off: DISARM (the
+setpoint stays on the ground), then ABORTED on the ground; if it lifts off first, it climbs on.
+
 Until then the vehicle waits on the ground, disarmed; a new reason to wait is logged when it
 differs from the last one logged (at most every ``LOG_EVERY_S`` while it flips). After
 ``takeoff_wait_s`` of waiting (from :meth:`TakeoffGate.start`, the first step on the ground) it
@@ -37,6 +41,7 @@ from air.pad_geometry import nearest_first
 GO, WAIT, REFUSE = "go", "wait", "refuse"
 LOG_EVERY_S = 5.0
 WINDOW_S = 2.0
+ON_GROUND_M = 0.3  # below this height above the pad the vehicle has not left the ground
 MIN_SPEED_MPS = 0.25
 
 
@@ -89,6 +94,14 @@ class TakeoffGate:
             self._log.note(f"not arming: {text}; waiting on the ground, disarmed (refusing after "
                            f"{cfg.takeoff_wait_s:g} s)", "takeoff_wait", {**data, "waited_s": r3(waited)})
         return WAIT
+
+    def blocked(self, vehicle: VehicleSnapshot, feed: FeedSnapshot, centre: Point3) -> str | None:
+        """Why the take-off zone is not clear now (someone in it or heading in; None: clear, or the
+        feed unknown, which after arming changes nothing)."""
+        if not feed.known:
+            return None
+        cause, text, _ = self._blocker(feed, centre, self.radius(vehicle))
+        return None if cause is None else text
 
     def _may_log(self, cause: str) -> bool:
         t = self._log.t

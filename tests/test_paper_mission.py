@@ -78,7 +78,7 @@ def test_danger_counter_counts_each_new_frame_once_from_the_start() -> None:
 def test_emergency_seen_during_takeoff_sends_it_to_hover_for_good() -> None:
     m = PaperMission(config())
     rig = launch(m)
-    d = rig.step(1.75, people((1.0, 0.0), seq=1))
+    d = rig.step(1.75, people((1.0, 0.0), seq=1), pos=(0.0, 0.0, -0.5), landed=3)
     assert m.state is State.TAKEOFF
     assert [e.reason for e in d.events] == ["person at 1.00 m within r_s 3 m: EMERGENCY set (never cleared)"]
     rig.step(2.0, people(seq=2), pos=(0.0, 0.0, -2.5), landed=2)
@@ -137,7 +137,7 @@ def test_threshold_reached_during_the_mission_goes_straight_to_the_shifted_point
     solver = FakeSolver(ok(0.0, -1.0))
     m = PaperMission(config(danger_threshold=2), solver=solver)
     rig = launch(m)
-    rig.step(1.625, people((2.0, 0.0), seq=1))
+    rig.step(1.625, people((2.0, 0.0), seq=1), pos=(0.0, 0.0, -0.5), landed=3)
     d = rig.step(1.75, people((2.0, 0.0), seq=2))
     assert m.state is State.TAKEOFF and causes(d) == ["emergency_landing_set"]
     rig.step(2.0, people(seq=3), pos=(0.0, 0.0, -2.5), landed=2)
@@ -157,7 +157,7 @@ def test_low_battery_with_emergency_set_calls_the_optimizer_at_once() -> None:
     solver = FakeSolver(ok(-0.75, 0.5))
     m = PaperMission(config(), solver=solver)
     rig = launch(m)
-    rig.step(1.75, people((1.0, 0.0), seq=1))
+    rig.step(1.75, people((1.0, 0.0), seq=1), pos=(0.0, 0.0, -0.5), landed=3)
     rig.step(2.0, people((1.0, 0.0), seq=2), pos=(0.0, 0.0, -2.5), landed=2)
     rig.step(2.25, people((1.0, 0.0), seq=3), pos=PRELAND)
     assert m.state is State.RETREAT and not m.emergency_landing

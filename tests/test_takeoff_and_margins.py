@@ -210,3 +210,35 @@ def test_a_person_who_walks_out_of_the_zone_is_not_remembered() -> None:
     rig.step(3.0)
     d = rig.step(4.0)
     assert m.state is State.PRELANDING and causes(d) == ["zone_clear"]
+
+
+def test_someone_entering_the_zone_before_lift_off_aborts_the_take_off_on_the_ground() -> None:
+    from tests.mission_rig import DISARM, launch
+
+    m = Mission(config())
+    rig = launch(m)  # TAKEOFF at t=1.5, on the ground
+    d = rig.step(1.75, people((2.0, 0.0)), pos=(0.0, 0.0, -0.125))
+    assert causes(d) == ["takeoff_abort"] and kinds(d) == [DISARM] and d.setpoint == Setpoint((0.0, 0.0, 0.0))
+    m.command_result(DISARM, True, 1.75)
+    d = rig.step(2.0, people((2.0, 0.0)), armed=False)
+    assert m.state is State.ABORTED and causes(d) == ["takeoff_aborted"] and m.outcome == "aborted"
+
+
+def test_someone_entering_the_zone_after_lift_off_does_not_stop_the_climb() -> None:
+    from tests.mission_rig import launch
+
+    m = Mission(config())
+    rig = launch(m)
+    d = rig.step(1.75, people((2.0, 0.0)), pos=(0.0, 0.0, -0.5), landed=3)
+    assert m.state is State.TAKEOFF and d.commands == () and d.setpoint == Setpoint((0.0, 0.0, -2.5))
+
+
+def test_a_take_off_abort_that_px4_does_not_take_before_lift_off_climbs_on() -> None:
+    from tests.mission_rig import DISARM, launch
+
+    m = Mission(config())
+    rig = launch(m)
+    assert kinds(rig.step(1.75, people((2.0, 0.0)))) == [DISARM]
+    m.command_result(DISARM, False, 1.75, "temporarily rejected")
+    d = rig.step(2.0, people((2.0, 0.0)), pos=(0.0, 0.0, -0.375), landed=3)
+    assert causes(d) == ["command_failed", "takeoff_abort_failed"] and d.setpoint == Setpoint((0.0, 0.0, -2.5))
