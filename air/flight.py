@@ -242,6 +242,8 @@ class Flight:
         cfg, t = self.config, self.log.t
         if self._stream_since is None:
             self._first_contact(vehicle)
+        self._gate.observe(feed)
+        if self._stream_since is None or t == self._stream_since:
             return
         offboard = self.commands.slot(CommandKind.SET_OFFBOARD)
         in_offboard = vehicle.main_mode == MAIN_OFFBOARD

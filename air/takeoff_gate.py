@@ -8,6 +8,11 @@ the pad by as much as its estimate has drifted since boot): within
 reported). Before asking ARM:
 
 * the feed must be known (no data is not "no people");
+* a detection counts once its track has been reported for ``PERSIST_S`` without a gap (a
+  one-frame false positive, which the ground unit sends about once a second, neither breaks the
+  clear dwell nor aborts a take-off; a real person is reported frame after frame, the ground
+  tracker holding them through missed frames); :meth:`TakeoffGate.observe` sees every feed
+  from the first step on the ground;
 * nobody seen within the take-off zone, and no tracked person walking (faster than
   ``MIN_SPEED_MPS``) whose straight path (velocity fitted by :class:`air.approach.MotionEstimator`
   over ``WINDOW_S``, long enough that a standing person's noise does not make a walker) comes
@@ -41,7 +46,8 @@ from air.pad_geometry import nearest_first
 GO, WAIT, REFUSE = "go", "wait", "refuse"
 LOG_EVERY_S = 5.0
 WINDOW_S = 2.0
-ON_GROUND_M = 0.3  # below this height above the pad the vehicle has not left the ground
+ON_GROUND_M = 0.3
+PERSIST_S = 0.3  # below this height above the pad the vehicle has not left the ground
 MIN_SPEED_MPS = 0.25
 
 
@@ -52,12 +58,23 @@ class TakeoffGate:
         self._config = config
         self._log = log
         self._motion = MotionEstimator(window_s=WINDOW_S, min_span_s=WINDOW_S / 2)
+        self._first: dict[int, float] = {}  # track id -> first reported without a gap since
+        self._observed_at: float | None = None
         self._clear = Dwell(config.takeoff_clear_s)
         self._since: float | None = None
         self._last_cause: str | None = None
         self._logged_at: float | None = None
         self.reason = ""
         self.last_radius = config.r_scan
+
+    def observe(self, feed: FeedSnapshot) -> None:
+        """The feed at the log's time (once per step; a second call in the same step changes nothing)."""
+        t = self._log.t
+        if not feed.known or t == self._observed_at:
+            return
+        self._observed_at = t
+        self._motion.update(t, feed.persons)
+        self._first = {p.track_id: self._first.get(p.track_id, t) for p in feed.persons}
 
     def start(self, t: float) -> None:
         """The wait starts at ``t`` (the first step on the ground)."""
@@ -113,14 +130,16 @@ class TakeoffGate:
     def _blocker(self, feed: FeedSnapshot, centre: Point3, radius: float) -> tuple[str | None, str, dict[str, Any]]:
         if not feed.known:
             return "feed_unknown", f"pad feed unknown ({feed.reason})", {"feed_reason": feed.reason}
-        self._motion.update(self._log.t, feed.persons)
+        t = self._log.t
+        self.observe(feed)
+        persons = tuple(p for p in feed.persons if t - self._first.get(p.track_id, t) >= PERSIST_S)
         pad = (centre[0], centre[1])
-        near = [(d, p) for d, p in nearest_first(feed.persons, pad) if d <= radius]
+        near = [(d, p) for d, p in nearest_first(persons, pad) if d <= radius]
         if near:
             d, p = near[0]
             return ("person_in_zone", f"person at {d:.2f} m from the pad, within {radius:g} m",
                     {"nearest_m": r3(d), "track": p.track_id, "in_zone": len(near)})
-        for p in feed.persons:
+        for p in persons:
             velocity = self._motion.velocity(p.track_id)
             if velocity is None or math.hypot(*velocity) < MIN_SPEED_MPS:
                 continue

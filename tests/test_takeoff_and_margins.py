@@ -35,6 +35,7 @@ def test_no_arming_with_someone_in_the_takeoff_zone_then_a_refusal() -> None:
     m = Mission(config(takeoff_wait_s=10.0))
     rig = _to_arming(m, people((3.5, 0.0)))  # within r_s + twice the margin (3.6 m)
     d = rig.step(1.5, people((3.5, 0.0)), mode=6, sub=0)
+    d = rig.step(1.875, people((3.5, 0.0)))  # reported for 0.3 s: it counts
     assert d.commands == () and m.state is State.INIT
     assert [e.cause for e in m.events].count("takeoff_wait") == 1
     assert "not arming: person at 3.50 m from the pad, within 3.6 m" in m.events[-1].reason
@@ -56,11 +57,13 @@ def test_arming_only_after_the_zone_has_been_clear_long_enough() -> None:
     rig = _to_arming(m, people((2.0, 0.0)))
     rig.step(1.5, people((2.0, 0.0)), mode=6, sub=0)
     assert rig.step(2.0).commands == ()  # clear from here
+    assert rig.step(4.5, people((1.0, 1.0))).commands == ()  # one frame only: a false positive, ignored
     assert rig.step(4.75).commands == ()
-    assert rig.step(5.0, people((1.0, 1.0))).commands == ()  # back: the dwell starts again
-    assert rig.step(5.25).commands == ()
-    assert rig.step(8.0).commands == ()
-    assert kinds(rig.step(8.25)) == [ARM]
+    assert rig.step(4.875, people((1.0, 1.0))).commands == ()  # back for good: the dwell starts again
+    assert rig.step(5.25, people((1.0, 1.0))).commands == ()
+    assert rig.step(5.5).commands == ()
+    assert rig.step(8.25).commands == ()
+    assert kinds(rig.step(8.5)) == [ARM]
 
 
 def test_someone_heading_for_the_pad_blocks_arming() -> None:
@@ -217,10 +220,11 @@ def test_someone_entering_the_zone_before_lift_off_aborts_the_take_off_on_the_gr
 
     m = Mission(config())
     rig = launch(m)  # TAKEOFF at t=1.5, on the ground
-    d = rig.step(1.75, people((2.0, 0.0)), pos=(0.0, 0.0, -0.125))
+    assert rig.step(1.75, people((2.0, 0.0)), pos=(0.0, 0.0, -0.125)).commands == ()  # one frame: not yet
+    d = rig.step(2.125, people((2.0, 0.0)))
     assert causes(d) == ["takeoff_abort"] and kinds(d) == [DISARM] and d.setpoint == Setpoint((0.0, 0.0, 0.0))
-    m.command_result(DISARM, True, 1.75)
-    d = rig.step(2.0, people((2.0, 0.0)), armed=False)
+    m.command_result(DISARM, True, 2.125)
+    d = rig.step(2.25, people((2.0, 0.0)), armed=False)
     assert m.state is State.ABORTED and causes(d) == ["takeoff_aborted"] and m.outcome == "aborted"
 
 
@@ -238,7 +242,8 @@ def test_a_take_off_abort_that_px4_does_not_take_before_lift_off_climbs_on() -> 
 
     m = Mission(config())
     rig = launch(m)
-    assert kinds(rig.step(1.75, people((2.0, 0.0)))) == [DISARM]
-    m.command_result(DISARM, False, 1.75, "temporarily rejected")
-    d = rig.step(2.0, people((2.0, 0.0)), pos=(0.0, 0.0, -0.375), landed=3)
+    rig.step(1.75, people((2.0, 0.0)))
+    assert kinds(rig.step(2.125, people((2.0, 0.0)))) == [DISARM]
+    m.command_result(DISARM, False, 2.125, "temporarily rejected")
+    d = rig.step(2.25, people((2.0, 0.0)), pos=(0.0, 0.0, -0.375), landed=3)
     assert causes(d) == ["command_failed", "takeoff_abort_failed"] and d.setpoint == Setpoint((0.0, 0.0, -2.5))
