@@ -22,7 +22,9 @@ Decisions
 * Before ARM, the pre-arm people check (:mod:`air.takeoff_gate`): a known feed with nobody in
   the take-off zone nor heading there, for ``takeoff_clear_s``; until then the vehicle waits on
   the ground, disarmed (each reason logged once); after ``takeoff_wait_s`` it refuses (ABORTED on
-  the ground, cause ``takeoff_refused``).
+  the ground, cause ``takeoff_refused``). Armed but not yet off the ground (PX4's landed state),
+  someone entering or heading into the zone aborts the take-off: DISARM with the setpoint on the
+  ground, then ABORTED (``takeoff_aborted``); lifted off first, it climbs on.
 * "Airborne at start": landed_state 2, 3 or 4, or armed while not reported on the ground (a
   restarted air unit). In OFFBOARD, or in AUTO.LOITER (PX4's Hold: the offboard-loss failsafe
   the preflight asks for, COM_OBL_RC_ACT 5), with the pad's position known, it takes the flight
