@@ -1,40 +1,60 @@
 """The landing zone (pure): the mission's states between the flight and the touchdown.
 
-Xc: the pad; "in the zone": within ``r_scan`` of Xc, horizontally.
+Xc: the pad; "in the zone": within ``r_scan`` of Xc, horizontally, or within
+``r_danger + danger_margin + accuracy_k * accuracy`` of it when that is larger (accuracy: PX4's
+reported horizontal position accuracy, ``default_accuracy`` while none is reported: the vehicle
+is only known to be that near the pad); a tracked person whose straight path enters the zone
+within ``ZONE_HORIZON_S`` (about a climb out of the props' reach), walking faster than
+``ZONE_MIN_SPEED_MPS``, counts as in it.
+A person no longer reported who was last seen in the zone did not walk out of the camera's view:
+they are hidden (an occlusion burst outlasts the ground tracker's hold), so the landing zone keeps
+them where they were last seen for ``hidden_hold_s`` more (for the zone, the spot and its watch).
+The safe height: ``retreat_alt`` above the pad plus PX4's reported vertical accuracy
+(:meth:`air.pad_geometry.PadGeometry.safe_d`); every wait with people near (retreat, hover, the
+emergency's approach and hover, HOLD) is at or above it, so neither the people nor a drifting
+height estimate meet the props.
 
 PRELANDING
-    Fly to Xc at ``prelanding_alt``. Feed unknown: HOLD there (resume PRELANDING). Someone in
+    Fly to Xc at ``prelanding_alt``. Feed unknown: HOLD above Xc at the safe height (resume
+    PRELANDING). Someone in
     the zone: RETREAT, or EMERGENCY_LANDING at once when the battery is low. At the point with the
     zone clear (known feed) for ``clear_dwell_s`` in this state: LANDING on the pad.
 RETREAT / HOVER
-    Fly to Xc + ``retreat_offset`` at ``retreat_alt`` (after a vertical climb to ``prelanding_alt``
-    when coming out of a descent); HOVER on arrival. The hover timer counts the time hovering at
-    the retreat point, as the paper's danger counter does (it counts detections while the vehicle
-    hovers and waits there): it starts on arrival (HOVER), not while flying there. Zone clear for ``clear_dwell_s``: PRELANDING. Someone in the zone
+    Fly to Xc + ``retreat_offset`` at the safe height (after a vertical climb to it when coming out
+    of a descent); HOVER on arrival. The hover timer counts the time hovering at the retreat point,
+    as the paper's danger counter does (it counts detections while the vehicle hovers and waits
+    there): it starts on arrival (HOVER), not while flying there. Zone clear for ``clear_dwell_s``: PRELANDING. Someone in the zone
     (known feed) and the timer past ``hover_timeout_s`` or the battery low: EMERGENCY_LANDING. An
     unknown feed keeps it hovering (the timer runs; the emergency waits for a known feed).
 EMERGENCY_LANDING
-    Solve for a spot with all persons seen (:mod:`air.landing_spot`); fly to it at
-    ``prelanding_alt``, then LANDING there. No feasible spot: hover where it is (never lower than
-    ``prelanding_alt``), re-solve at most once per ``replan_interval_s`` while someone is in the
-    zone, back to PRELANDING once the zone has been clear for ``clear_dwell_s``. Someone within the
-    watch radius of the spot before the descent: re-plan. Feed unknown: HOLD (resume
-    EMERGENCY_LANDING, which re-plans).
+    Climb to the safe height first (vertically, where the vehicle is); then solve for a spot with
+    all persons seen, keeping ``r_danger + danger_margin + accuracy_k * accuracy`` from each
+    (:mod:`air.landing_spot`; no spot when that does not fit); fly to it at the safe height, then
+    LANDING there. No feasible spot: hover at the safe height, re-solve at most once per
+    ``replan_interval_s`` while someone is in the zone, back to PRELANDING once the zone has been
+    clear for ``clear_dwell_s``. Someone within the watch radius of the spot before the descent:
+    re-plan. Each re-plan (here or from the descent) counts; after ``replan_max`` of them in one
+    approach no spot is planned any more: hover at the safe height until the zone clears (holding).
+    Feed unknown: HOLD at the safe height (resume EMERGENCY_LANDING, which re-plans).
 LANDING
     Offboard descent (:mod:`air.descent`), people watched until touchdown. Pad: anyone in the zone
     aborts (RETREAT, climbing first). Emergency spot: anyone within the watch radius of it, or a
     tracked person whose velocity (fitted over the last second, :mod:`air.approach`) brings them
-    within it before touchdown, re-plans (EMERGENCY_LANDING, climbing first). Feed unknown: HOLD at
-    ``prelanding_alt`` above the target (resume PRELANDING for the pad, EMERGENCY_LANDING for a
-    spot). Once in ground contact the descent is committed: nothing aborts it.
+    within it before touchdown, re-plans (EMERGENCY_LANDING, climbing to the safe height first).
+    Feed unknown: HOLD at the safe height above the target (resume PRELANDING for the pad,
+    EMERGENCY_LANDING for a spot). Once in ground contact the descent is committed: nothing aborts it.
 HOLD
     Hold the point; the feed known again: back to the resume state. Battery low with the feed
     unknown: ``unknown_lowbat_action`` 0 keeps holding (PX4's battery failsafe acts); 1 lands on the
-    pad with PX4's land mode (LAND_HERE above the pad), but only when holding on the way to the pad
+    pad with PX4's land mode (LAND_HERE above the pad), but only when holding above the pad
     (resume PRELANDING): after people were seen (hover, emergency) a blind landing on the pad is not
     taken, PX4's failsafe acts.
 
-Holding outcome: HOLD, RETREAT/HOVER on an unknown feed, and EMERGENCY_LANDING without a feasible spot.
+A flight taken back after a restart (:mod:`air.flight`) holds at the safe height and, once there
+with a known feed, resumes PRELANDING.
+
+Holding outcome: HOLD, RETREAT/HOVER on an unknown feed, and EMERGENCY_LANDING without a feasible
+spot (or with no re-plan left).
 
 Decisions
 ---------
@@ -50,6 +70,7 @@ Decisions
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from air.approach import MotionEstimator, closest_approach
@@ -59,9 +80,11 @@ from air.flight import Flight, StatePlan
 from air.landing_spot import LandingSpots, Solver
 from air.mission_log import r3, r3p
 from air.mission_types import CommandKind, FeedSnapshot, Person, Point3, Setpoint, State, VehicleSnapshot
-from air.pad_geometry import nearest_first
+from air.pad_geometry import horizontal_distance, nearest_first
 
 Zone = list[tuple[float, Person]]
+ZONE_HORIZON_S = 2.0
+ZONE_MIN_SPEED_MPS = 0.25  # slower fitted speeds are a standing person's noise
 
 
 class LandingZone:
@@ -78,25 +101,27 @@ class LandingZone:
         self._hover = Dwell(self._config.hover_timeout_s, strict=True)
         self._climb_leg: Point3 | None = None
         self._hover_point: Point3 | None = None
-        self._resume: State | None = None
+        self._replans = 0
+        self._withheld = False
         self._landing_on_pad = True
         self._lowbat_noted = False
         self._hover_feed_known = True
         self._motion = MotionEstimator()
+        self._seen: dict[int, tuple[float, Person]] = {}
         self._log.on_enter(self._entered)
         self.plan = StatePlan(
             logic={
-                State.PRELANDING: self._logic_prelanding,
-                State.RETREAT: self._logic_hover,
-                State.HOVER: self._logic_hover,
-                State.EMERGENCY_LANDING: self._logic_emergency,
-                State.LANDING: self._logic_watched_landing,
-                State.HOLD: self._logic_hold,
+                State.PRELANDING: self._remembering(self._logic_prelanding),
+                State.RETREAT: self._remembering(self._logic_hover),
+                State.HOVER: self._remembering(self._logic_hover),
+                State.EMERGENCY_LANDING: self._remembering(self._logic_emergency),
+                State.LANDING: self._remembering(self._logic_watched_landing),
+                State.HOLD: self._remembering(self._logic_hold),
             },
             aim={
                 State.PRELANDING: lambda v: Setpoint(self._geometry.prelanding_point()),
-                State.RETREAT: lambda v: Setpoint(self._climb_leg or self._geometry.retreat_point()),
-                State.HOVER: lambda v: Setpoint(self._climb_leg or self._geometry.retreat_point()),
+                State.RETREAT: lambda v: Setpoint(self._climb_leg or self._retreat_point(v)),
+                State.HOVER: lambda v: Setpoint(self._climb_leg or self._retreat_point(v)),
                 State.EMERGENCY_LANDING: self._aim_emergency,
             },
             observe=self._observe,
@@ -114,11 +139,38 @@ class LandingZone:
         """Whether the state waits with no decision it can take (see "Holding outcome")."""
         if self._log.state in (State.RETREAT, State.HOVER):
             return not self._hover_feed_known  # hovering on an unknown feed: no decision can be taken
-        return self._log.state is State.EMERGENCY_LANDING and self.spots.spot is None
+        return self._log.state is State.EMERGENCY_LANDING and self.spots.spot is None and self._climb_leg is None
 
     def _observe(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
         if feed.known:
             self._motion.update(vehicle.t, feed.persons)
+
+    def _remembering(self, logic):
+        """``logic`` given the feed with the hidden persons added (see the module docstring)."""
+        def with_memory(vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
+            logic(vehicle, self._with_hidden(vehicle, feed))
+        return with_memory
+
+    def _with_hidden(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> FeedSnapshot:
+        if not feed.known or self._geometry.centre is None:
+            return feed
+        t, centre, radius = vehicle.t, self._geometry.centre, self._zone_radius(vehicle)
+        reported = set()
+        for p in feed.persons:
+            reported.add(p.track_id)
+            self._seen[p.track_id] = (t, p)
+        hidden = []
+        for track_id, (seen_t, p) in list(self._seen.items()):
+            if track_id in reported:
+                continue
+            inside = horizontal_distance((p.north, p.east), centre) <= radius
+            if t - seen_t > self._config.hidden_hold_s or not inside:
+                del self._seen[track_id]
+            else:
+                hidden.append(p)
+        if not hidden:
+            return feed
+        return FeedSnapshot(True, feed.reason, feed.persons + tuple(hidden), feed.age_s, feed.frame_seq)
 
     def _entered(self, new: State, old: State) -> None:
         if not (old is State.RETREAT and new is State.HOVER):
@@ -126,15 +178,42 @@ class LandingZone:
             self._climb_leg = None
         if new is not State.HOLD:
             self._lowbat_noted = False
+        if new is State.PRELANDING:  # a new approach: re-plans counted afresh
+            self._replans, self._withheld = 0, False
         self._hover_feed_known = True
 
     # ------------------------------------------------------------------------------ helpers
-    def _zone(self, feed: FeedSnapshot) -> Zone:
-        """Persons within r_scan of the pad, nearest first (empty when unknown)."""
+    def _accuracy(self, vehicle: VehicleSnapshot) -> float:
+        """PX4's horizontal position accuracy (m), or the assumed one while none is reported."""
+        return self._config.default_accuracy if vehicle.horizontal_accuracy is None else vehicle.horizontal_accuracy
+
+    def _margin(self, vehicle: VehicleSnapshot) -> float:
+        """What a landing keeps from people beyond r_danger: the perception margin plus k * accuracy."""
+        return self._config.danger_margin + self._config.accuracy_k * self._accuracy(vehicle)
+
+    def _zone_radius(self, vehicle: VehicleSnapshot) -> float:
+        return max(self._config.r_scan, self._config.r_danger + self._margin(vehicle))
+
+    def _zone(self, feed: FeedSnapshot, vehicle: VehicleSnapshot) -> Zone:
+        """Persons in the zone, or heading into it within ZONE_HORIZON_S, nearest first (empty when unknown)."""
         if not feed.known:
             return []
         centre = self._geometry.require_centre()
-        return [(d, p) for d, p in nearest_first(feed.persons, centre) if d <= self._config.r_scan]
+        pad, radius = (centre[0], centre[1]), self._zone_radius(vehicle)
+        zone = []
+        for d, p in nearest_first(feed.persons, centre):
+            if d > radius:
+                velocity = self._motion.velocity(p.track_id)
+                if (velocity is None or math.hypot(*velocity) < ZONE_MIN_SPEED_MPS
+                        or closest_approach((p.north, p.east), velocity, pad, ZONE_HORIZON_S) > radius):
+                    continue
+            zone.append((d, p))
+        return zone
+
+    def _retreat_point(self, vehicle: VehicleSnapshot) -> Point3:
+        """The retreat point, at the safe height when that is higher."""
+        n, e, d = self._geometry.retreat_point()
+        return (n, e, min(d, self._geometry.safe_d(vehicle)))
 
     @staticmethod
     def _zone_data(feed: FeedSnapshot, zone: Zone) -> dict[str, Any]:
@@ -152,37 +231,57 @@ class LandingZone:
             self._climb_leg = None
 
     def _enter_hold(self, point: Point3, resume: State, reason: str, cause: str, data: dict[str, Any]) -> None:
-        self._flight.hold(point, reason, cause, {**data, "hold_point": r3p(point), "resume": resume.value})
-        self._resume = resume
+        self._flight.hold(point, reason, cause, {**data, "hold_point": r3p(point), "resume": resume.value},
+                          resume=resume)
 
     def _enter_retreat(self, vehicle: VehicleSnapshot, reason: str, cause: str, data: dict[str, Any],
                        *, climb: bool = False) -> None:
-        self._log.go(State.RETREAT, reason, cause, {**data, "retreat_point": r3p(self._geometry.retreat_point())})
+        self._log.go(State.RETREAT, reason, cause, {**data, "retreat_point": r3p(self._retreat_point(vehicle))})
         self._hover.stop()  # the hover timer starts at the retreat point (HOVER); banked time is kept
         if climb:
-            assert vehicle.position is not None
-            self._climb_leg = (vehicle.position[0], vehicle.position[1], self._geometry.prelanding_d())
+            self._climb_leg = self._geometry.safe_altitude(vehicle)
 
     def _enter_emergency(self, vehicle: VehicleSnapshot, feed: FeedSnapshot, reason: str, cause: str,
                          data: dict[str, Any], *, climb: bool = False) -> None:
         self._log.go(State.EMERGENCY_LANDING, reason, cause, data)
         self.spots.forget(reason_too=True)
-        self._hover_point = self._geometry.kept_altitude(vehicle)
         if climb:
-            self._hover_point = (self._hover_point[0], self._hover_point[1], self._geometry.prelanding_d())
+            self._replan_counted(data)
+        self._climb_to_safe_height(vehicle)
+        if self._may_plan():
+            self._plan(vehicle, feed)
+
+    def _climb_to_safe_height(self, vehicle: VehicleSnapshot) -> None:
+        """Hover where the vehicle is at the safe height, climbing there first when lower."""
+        self._hover_point = self._geometry.safe_altitude(vehicle)
+        assert vehicle.position is not None
+        if vehicle.position[2] > self._hover_point[2] + self._config.waypoint_radius:
             self._climb_leg = self._hover_point
-        if self.spots.due():
-            self.spots.plan(feed)
+
+    def _replan_counted(self, data: dict[str, Any]) -> None:
+        self._replans += 1
+        if self._replans > self._config.replan_max and not self._withheld:
+            self._withheld = True
+            self._log.note(f"{self._replans - 1} re-plans in this approach (at most {self._config.replan_max}): no "
+                           "more spots; holding at the safe height until the zone clears", "replans_exhausted",
+                           {**data, "replans": self._replans - 1})
+
+    def _may_plan(self) -> bool:
+        return self._climb_leg is None and not self._withheld and self.spots.due()
+
+    def _plan(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
+        self.spots.plan(feed, margin=self._margin(vehicle), accuracy=self._accuracy(vehicle))
 
     # ----------------------------------------------------------------------------- PRELANDING
     def _logic_prelanding(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
         cfg = self._config
         if not feed.known:
-            self._enter_hold(self._geometry.prelanding_point(), State.PRELANDING,
-                             f"pad feed unknown ({feed.reason}): holding at the pre-landing point, not descending",
-                             "feed_unknown", self._zone_data(feed, []))
+            centre = self._geometry.require_centre()
+            self._enter_hold((centre[0], centre[1], self._geometry.safe_d(vehicle)), State.PRELANDING,
+                             f"pad feed unknown ({feed.reason}): holding above the pad at the safe height, not "
+                             "descending", "feed_unknown", self._zone_data(feed, []))
             return
-        zone = self._zone(feed)
+        zone = self._zone(feed, vehicle)
         data = self._zone_data(feed, zone)
         if zone:
             nearest, hovered = zone[0][0], self._hover.banked
@@ -214,7 +313,7 @@ class LandingZone:
         cfg, t = self._config, self._log.t
         self._climbed(vehicle)
         if (self._log.state is State.RETREAT and self._climb_leg is None
-                and self._geometry.reached(vehicle, self._geometry.retreat_point())):
+                and self._geometry.reached(vehicle, self._retreat_point(vehicle))):
             self._hover.start(t)
             self._log.go(State.HOVER, f"at the retreat point: hovering ({self._hover.banked:.2f} s hovered before "
                          "in this approach)", "retreat_reached",
@@ -232,7 +331,7 @@ class LandingZone:
         if not feed.known:
             self._clear.hold(False, t)
             return
-        zone = self._zone(feed)
+        zone = self._zone(feed, vehicle)
         data = {**self._zone_data(feed, zone), "timer_s": r3(hovered)}
         clear_for = self._clear.hold(not zone, t)
         if not zone:
@@ -252,34 +351,37 @@ class LandingZone:
     def _logic_emergency(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
         spots = self.spots
         if not feed.known:
-            self._enter_hold(self._geometry.kept_altitude(vehicle), State.EMERGENCY_LANDING,
-                             f"pad feed unknown ({feed.reason}) during the emergency landing: holding, not descending",
-                             "feed_unknown", {**self._zone_data(feed, []), "spot": r3p(spots.spot)})
+            self._enter_hold(self._geometry.safe_altitude(vehicle), State.EMERGENCY_LANDING,
+                             f"pad feed unknown ({feed.reason}) during the emergency landing: holding at the safe "
+                             "height, not descending", "feed_unknown", {**self._zone_data(feed, []),
+                                                                        "spot": r3p(spots.spot)})
             return
         self._climbed(vehicle)
-        zone = self._zone(feed)
+        zone = self._zone(feed, vehicle)
         spot = spots.spot
         if spot is None:
             clear_for = self._clear.hold(not zone, self._log.t)
             if self._clear.enough(clear_for):
                 self._log.go(State.PRELANDING, f"zone clear for {clear_for:.2f} s while no spot was found: back to "
                              "pre-landing", "zone_clear", {**self._zone_data(feed, zone), "clear_s": r3(clear_for)})
-            elif zone and spots.due():
-                spots.plan(feed)
+            elif zone and self._may_plan():
+                self._plan(vehicle, feed)
             return
         danger = [(d, p) for d, p in nearest_first(feed.persons, spot) if d < spots.watch_radius]
         if danger:
+            data = {"spot": r3p(spot), "distance_m": r3(danger[0][0])}
             self._log.note(f"person at {danger[0][0]:.2f} m from the spot, within {spots.watch_radius:g} m: "
-                           "re-planning", "spot_unsafe", {"spot": r3p(spot), "distance_m": r3(danger[0][0])})
+                           "re-planning", "spot_unsafe", data)
             spots.forget()
-            self._hover_point = self._geometry.kept_altitude(vehicle)
-            if spots.due():
-                spots.plan(feed)
+            self._replan_counted(data)
+            self._climb_to_safe_height(vehicle)
+            if self._may_plan():
+                self._plan(vehicle, feed)
             return
-        above_spot = (spot[0], spot[1], self._geometry.prelanding_d())
+        above_spot = (spot[0], spot[1], self._geometry.safe_d(vehicle))
         if self._climb_leg is None and self._geometry.reached(vehicle, above_spot):
-            self._log.go(State.LANDING, f"above the emergency spot ({spot[0]:.2f}, {spot[1]:.2f}): descending",
-                         "spot_reached", {**self._zone_data(feed, zone), "target": r3p(spot)})
+            self._log.go(State.LANDING, f"above the emergency spot ({spot[0]:.2f}, {spot[1]:.2f}) at the safe "
+                         "height: descending", "spot_reached", {**self._zone_data(feed, zone), "target": r3p(spot)})
             self._landing_on_pad = False
             self._flight.land_offboard(spot, vehicle)
 
@@ -288,7 +390,7 @@ class LandingZone:
             return Setpoint(self._climb_leg)
         spot = self.spots.spot
         if spot is not None:
-            return Setpoint((spot[0], spot[1], self._geometry.prelanding_d()))
+            return Setpoint((spot[0], spot[1], self._geometry.safe_d(vehicle)))
         assert self._hover_point is not None
         return Setpoint(self._hover_point)
 
@@ -306,15 +408,16 @@ class LandingZone:
         assert target is not None
         if not feed.known:
             resume = State.PRELANDING if self._landing_on_pad else State.EMERGENCY_LANDING
-            self._enter_hold((target[0], target[1], self._geometry.prelanding_d()), resume,
+            self._enter_hold((target[0], target[1], self._geometry.safe_d(vehicle)), resume,
                              f"pad feed unknown ({feed.reason}) during the descent: stopping, climbing to the "
-                             "pre-landing height and holding", "feed_unknown", self._zone_data(feed, []))
+                             "safe height and holding", "feed_unknown", self._zone_data(feed, []))
             return
         if self._landing_on_pad:
-            zone = self._zone(feed)
+            zone = self._zone(feed, vehicle)
             if zone:
-                self._enter_retreat(vehicle, f"person at {zone[0][0]:.2f} m within r_scan {self._config.r_scan:g} "
-                                    "m during the descent: landing aborted, climbing back", "landing_aborted",
+                radius = self._zone_radius(vehicle)
+                self._enter_retreat(vehicle, f"person at {zone[0][0]:.2f} m in the zone ({radius:g} m) during the "
+                                    "descent: landing aborted, climbing back", "landing_aborted",
                                     self._zone_data(feed, zone), climb=True)
             return
         self._watch_spot(vehicle, feed, target)
@@ -325,7 +428,7 @@ class LandingZone:
         danger = [(d, p) for d, p in nearest_first(feed.persons, target) if d < radius]
         if danger:
             self._enter_emergency(vehicle, feed, f"person at {danger[0][0]:.2f} m from the spot, within "
-                                  f"{radius:g} m, during the descent: climbing and re-planning",
+                                  f"{radius:g} m, during the descent: climbing to the safe height and re-planning",
                                   "spot_unsafe", {"spot": r3p(target), "distance_m": r3(danger[0][0])}, climb=True)
             return
         assert vehicle.position is not None
@@ -339,19 +442,21 @@ class LandingZone:
                 speed = (velocity[0] ** 2 + velocity[1] ** 2) ** 0.5
                 self._enter_emergency(vehicle, feed, f"person heading for the spot at {speed:.1f} m/s: within "
                                       f"{nearest:.2f} m of it before touchdown in {to_touchdown_s:.1f} s: climbing "
-                                      "and re-planning", "spot_approached",
+                                      "to the safe height and re-planning", "spot_approached",
                                       {"spot": r3p(target), "predicted_distance_m": r3(nearest),
                                        "speed_mps": r3(speed), "to_touchdown_s": r3(to_touchdown_s)}, climb=True)
                 return
 
     # ------------------------------------------------------------------------------------ HOLD
     def _logic_hold(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
-        resume = self._resume
-        if resume is None:
+        resume = self._flight.hold_resume
+        if resume is not None and not self._flight.hold_settled(vehicle):
             return
+        if resume is None and (feed.known or self._geometry.centre is None):
+            return  # holding for good (PX4 refused to land, no pad known): the operator decides
         if feed.known:
-            self._log.go(resume, f"pad feed known again: resuming {resume.value}", "feed_known",
-                         self._zone_data(feed, self._zone(feed)))
+            self._log.go(resume, f"pad feed known: resuming {resume.value}", "feed_known",
+                         self._zone_data(feed, self._zone(feed, vehicle)))
             if resume is State.EMERGENCY_LANDING:
                 self.spots.forget()
                 self._hover_point = self._flight.hold_point
@@ -361,9 +466,11 @@ class LandingZone:
         action = self._config.unknown_lowbat_action
         data = {"battery_remaining": vehicle.battery_remaining, "battery_low": vehicle.battery_low,
                 "feed_reason": feed.reason, "action": action}
-        if action == 1 and resume is State.PRELANDING and self._flight.commands.can_ask(CommandKind.LAND_HERE):
-            # HOLD with resume PRELANDING always holds at the pre-landing point above the pad.
-            if self._geometry.reached(vehicle, self._geometry.prelanding_point()):
+        hold, centre = self._flight.hold_point, self._geometry.require_centre()
+        above_pad = hold is not None and (hold[0], hold[1]) == (centre[0], centre[1])
+        if (action == 1 and resume is State.PRELANDING and above_pad
+                and self._flight.commands.can_ask(CommandKind.LAND_HERE)):
+            if self._geometry.reached(vehicle, hold):
                 self._log.go(State.LANDING, f"battery low ({battery_text(vehicle)}) with the pad feed unknown "
                              f"({feed.reason}): landing on the pad with PX4's land mode", "battery_low_feed_unknown",
                              data)

@@ -32,13 +32,16 @@ class Rig:
         self.armed, self.mode, self.sub, self.landed = False, 4, 3, 1
         self.connected, self.battery, self.low = True, 0.9, False
         self.vel: tuple[float, float, float] = (0.0, 0.0, 0.0)
+        self.hacc: float | None = None
+        self.vacc: float | None = None
 
     def step(self, t: float, feed: FeedSnapshot = CLEAR, **fields: Any) -> Decision:
         for name, value in fields.items():
             assert hasattr(self, name), name
             setattr(self, name, value)
         snapshot = VehicleSnapshot(t, self.connected, self.armed, self.mode, self.sub, self.landed, self.pos,
-                                   self.vel, self.battery, self.low)
+                                   self.vel, self.battery, self.low, horizontal_accuracy=self.hacc,
+                                   vertical_accuracy=self.vacc)
         return self.m.step(snapshot, feed)
 
 
@@ -108,10 +111,11 @@ def hovering(mission: Mission, person: tuple[float, float] = (1.0, 0.0)) -> Rig:
 
 
 def descending_to_the_spot(mission: Mission) -> Rig:
-    """Hovering, then the emergency spot (-1, 0) chosen at t=17.5 and LANDING there from t=18.0."""
+    """Hovering, then the emergency spot (-1, 0) chosen at t=17.5 and LANDING there from t=18.0
+    (from the safe height above it)."""
     rig = hovering(mission)
     rig.step(17.5, people((1.0, 0.0)))
-    rig.step(18.0, people((1.0, 0.0)), pos=(-1.0, 0.0, -1.0))
+    rig.step(18.0, people((1.0, 0.0)), pos=(-1.0, 0.0, -2.5))
     return rig
 
 
@@ -124,9 +128,15 @@ def landing_on_pad(mission: Mission) -> Rig:
     return rig
 
 
+RIG_FIELDS = {"takeoff_clear_s": 0.0, "default_accuracy": 0.0, "hidden_hold_s": 0.0}
+"""The rig's vehicle reports no accuracy and is perfect (the accuracy margin and the safe height's
+extra are tested on their own), a clear feed lets it arm at once (the pre-arm dwell too), and a
+person no longer in the feed is gone (the memory of hidden persons too)."""
+
+
 def config(**fields: Any) -> MissionConfig:
-    """The configuration of the parameter defaults (pad: the take-off point), with ``fields`` changed;
-    points count as reached within 0.2 m each way (the steps below are laid out for that)."""
-    base = dataclasses.replace(MissionConfig.from_params(AIR_PARAMS.defaults(), pad_position=None),
-                               waypoint_radius=0.2, waypoint_vradius=0.2)
-    return dataclasses.replace(base, **fields)
+    """The configuration of the parameter defaults (pad: the take-off point) with the rig's fields
+    (:data:`RIG_FIELDS`), with ``fields`` changed; points count as reached within 0.2 m each way
+    (the steps below are laid out for that)."""
+    return dataclasses.replace(MissionConfig.from_params(AIR_PARAMS.defaults(), pad_position=None),
+                               **(RIG_FIELDS | {"waypoint_radius": 0.2, "waypoint_vradius": 0.2} | fields))

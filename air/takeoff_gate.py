@@ -1,0 +1,150 @@
+"""The pre-arm people check (pure): nobody near the pad, nor heading there, before the motors spin.
+
+The vehicle arms and takes off beside the pad camera, so the take-off zone is the scan zone and
+twice the perception margin (a person's distance from the camera is biased by up to about two
+margins) and PX4's reported horizontal accuracy once (while it climbs, the vehicle drifts from
+the pad by as much as its estimate has drifted since boot): within
+``r_scan + 2 * danger_margin + accuracy`` of the pad (``default_accuracy`` while none is
+reported). Before asking ARM:
+
+* the feed must be known (no data is not "no people");
+* a detection counts once its track has been reported for ``PERSIST_S`` without a gap (a
+  one-frame false positive, which the ground unit sends about once a second, neither breaks the
+  clear dwell nor aborts a take-off; a real person is reported frame after frame, the ground
+  tracker holding them through missed frames); :meth:`TakeoffGate.observe` sees every feed
+  from the first step on the ground;
+* nobody seen within the take-off zone, and no tracked person walking (faster than
+  ``MIN_SPEED_MPS``) whose straight path (velocity fitted by :class:`air.approach.MotionEstimator`
+  over ``WINDOW_S``, long enough that a standing person's noise does not make a walker) comes
+  within it in ``takeoff_horizon_s`` (the time from arming until the props are above people's
+  heads);
+* all of that without a break for ``takeoff_clear_s`` (longer than an occlusion burst, so a
+  person hidden for a moment is not taken for gone).
+
+After arming, while the vehicle is still on the ground (PX4's landed state, and below
+``ON_GROUND_M``), someone entering or heading into the zone aborts the take-off: DISARM (the
+setpoint stays on the ground), then ABORTED on the ground; if it lifts off first, it climbs on.
+
+Until then the vehicle waits on the ground, disarmed; a new reason to wait is logged when it
+differs from the last one logged (at most every ``LOG_EVERY_S`` while it flips). After
+``takeoff_wait_s`` of waiting (from :meth:`TakeoffGate.start`, the first step on the ground) it
+refuses to fly.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from air.approach import MotionEstimator, closest_approach
+from air.dwell import Dwell
+from air.mission_config import MissionConfig
+from air.mission_log import MissionLog, r3
+from air.mission_types import FeedSnapshot, Point3, VehicleSnapshot
+from air.pad_geometry import nearest_first
+
+GO, WAIT, REFUSE = "go", "wait", "refuse"
+LOG_EVERY_S = 5.0
+WINDOW_S = 2.0
+ON_GROUND_M = 0.3
+PERSIST_S = 0.3  # below this height above the pad the vehicle has not left the ground
+MIN_SPEED_MPS = 0.25
+
+
+class TakeoffGate:
+    """Whether arming may be asked now (see the module docstring)."""
+
+    def __init__(self, config: MissionConfig, log: MissionLog) -> None:
+        self._config = config
+        self._log = log
+        self._motion = MotionEstimator(window_s=WINDOW_S, min_span_s=WINDOW_S / 2)
+        self._first: dict[int, float] = {}  # track id -> first reported without a gap since
+        self._observed_at: float | None = None
+        self._clear = Dwell(config.takeoff_clear_s)
+        self._since: float | None = None
+        self._last_cause: str | None = None
+        self._logged_at: float | None = None
+        self.reason = ""
+        self.last_radius = config.r_scan
+
+    def observe(self, feed: FeedSnapshot) -> None:
+        """The feed at the log's time (once per step; a second call in the same step changes nothing)."""
+        t = self._log.t
+        if not feed.known or t == self._observed_at:
+            return
+        self._observed_at = t
+        self._motion.update(t, feed.persons)
+        self._first = {p.track_id: self._first.get(p.track_id, t) for p in feed.persons}
+
+    def start(self, t: float) -> None:
+        """The wait starts at ``t`` (the first step on the ground)."""
+        if self._since is None:
+            self._since = t
+
+    def radius(self, vehicle: VehicleSnapshot) -> float:
+        """The take-off zone around the pad (metres)."""
+        cfg = self._config
+        accuracy = cfg.default_accuracy if vehicle.horizontal_accuracy is None else vehicle.horizontal_accuracy
+        return cfg.r_scan + 2.0 * cfg.danger_margin + accuracy
+
+    def check(self, vehicle: VehicleSnapshot, feed: FeedSnapshot, centre: Point3) -> str:
+        """GO, WAIT or REFUSE at the log's time."""
+        t, cfg = self._log.t, self._config
+        if self._since is None:
+            self._since = t
+        self.last_radius = radius = self.radius(vehicle)
+        cause, text, data = self._blocker(feed, centre, radius)
+        if cause is None:
+            clear_for = self._clear.hold(True, t)
+            if self._clear.enough(clear_for):
+                return GO
+            if self._may_log("settling"):
+                self._log.note(f"take-off zone clear: waiting {cfg.takeoff_clear_s:g} s clear before arming",
+                               "takeoff_zone_settling", {"radius_m": r3(radius)})
+            return WAIT
+        self._clear.stop()
+        waited = t - self._since
+        self.reason = text
+        if waited >= cfg.takeoff_wait_s:
+            return REFUSE
+        if self._may_log(cause):
+            self._log.note(f"not arming: {text}; waiting on the ground, disarmed (refusing after "
+                           f"{cfg.takeoff_wait_s:g} s)", "takeoff_wait", {**data, "waited_s": r3(waited)})
+        return WAIT
+
+    def blocked(self, vehicle: VehicleSnapshot, feed: FeedSnapshot, centre: Point3) -> str | None:
+        """Why the take-off zone is not clear now (someone in it or heading in; None: clear, or the
+        feed unknown, which after arming changes nothing)."""
+        if not feed.known:
+            return None
+        cause, text, _ = self._blocker(feed, centre, self.radius(vehicle))
+        return None if cause is None else text
+
+    def _may_log(self, cause: str) -> bool:
+        t = self._log.t
+        if cause == self._last_cause or (self._logged_at is not None and t - self._logged_at < LOG_EVERY_S):
+            return False
+        self._last_cause, self._logged_at = cause, t
+        return True
+
+    def _blocker(self, feed: FeedSnapshot, centre: Point3, radius: float) -> tuple[str | None, str, dict[str, Any]]:
+        if not feed.known:
+            return "feed_unknown", f"pad feed unknown ({feed.reason})", {"feed_reason": feed.reason}
+        t = self._log.t
+        self.observe(feed)
+        persons = tuple(p for p in feed.persons if t - self._first.get(p.track_id, t) >= PERSIST_S)
+        pad = (centre[0], centre[1])
+        near = [(d, p) for d, p in nearest_first(persons, pad) if d <= radius]
+        if near:
+            d, p = near[0]
+            return ("person_in_zone", f"person at {d:.2f} m from the pad, within {radius:g} m",
+                    {"nearest_m": r3(d), "track": p.track_id, "in_zone": len(near)})
+        for p in persons:
+            velocity = self._motion.velocity(p.track_id)
+            if velocity is None or math.hypot(*velocity) < MIN_SPEED_MPS:
+                continue
+            nearest = closest_approach((p.north, p.east), velocity, pad, self._config.takeoff_horizon_s)
+            if nearest <= radius:
+                return ("person_heading_in", f"person heading for the pad: within {nearest:.2f} m of it in "
+                        f"{self._config.takeoff_horizon_s:g} s", {"predicted_m": r3(nearest), "track": p.track_id})
+        return None, "", {}
