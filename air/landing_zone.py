@@ -1,14 +1,6 @@
 """The landing zone (pure): the mission's states between the flight and the touchdown.
 
-Xc: the pad; "in the zone": within ``r_scan`` of Xc, horizontally, or within
-``r_danger + danger_margin + accuracy_k * accuracy`` of it when that is larger (accuracy: PX4's
-reported horizontal position accuracy, ``default_accuracy`` while none is reported: the vehicle
-is only known to be that near the pad); a tracked person whose straight path enters the zone
-within ``ZONE_HORIZON_S`` (about a climb out of the props' reach), walking faster than
-``ZONE_MIN_SPEED_MPS``, counts as in it.
-A person no longer reported who was last seen in the zone did not walk out of the camera's view:
-they are hidden (an occlusion burst outlasts the ground tracker's hold), so the landing zone keeps
-them where they were last seen for ``hidden_hold_s`` more (for the zone, the spot and its watch).
+Xc: the pad; who is "in the zone", and the hidden persons kept there: :mod:`air.zone_watch`.
 The safe height: ``retreat_alt`` above the pad plus PX4's reported vertical accuracy
 (:meth:`air.pad_geometry.PadGeometry.safe_d`); every wait with people near (retreat, hover, the
 emergency's approach and hover, HOLD) is at or above it, so neither the people nor a drifting
@@ -23,8 +15,8 @@ RETREAT / HOVER
     Fly to Xc + ``retreat_offset`` at the safe height (after a vertical climb to it when coming out
     of a descent); HOVER on arrival. The hover timer counts the time hovering at the retreat point,
     as the paper's danger counter does (it counts detections while the vehicle hovers and waits
-    there): it starts on arrival (HOVER), not while flying there. Zone clear for ``clear_dwell_s``: PRELANDING. Someone in the zone
-    (known feed) and the timer past ``hover_timeout_s`` or the battery low: EMERGENCY_LANDING. An
+    there): it starts on arrival (HOVER), not while flying there. Zone clear for
+    ``clear_dwell_s``: PRELANDING. Someone in the zone (known feed) and the timer past ``hover_timeout_s`` or the battery low: EMERGENCY_LANDING. An
     unknown feed keeps it hovering (the timer runs; the emergency waits for a known feed).
 EMERGENCY_LANDING
     Climb to the safe height first (vertically, where the vehicle is); then solve for a spot with
@@ -70,21 +62,18 @@ Decisions
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
-from air.approach import MotionEstimator, closest_approach
+from air.approach import closest_approach
 from air.battery import battery_is_low, battery_text
 from air.dwell import Dwell
 from air.flight import Flight, StatePlan
 from air.landing_spot import LandingSpots, Solver
 from air.mission_log import r3, r3p
-from air.mission_types import CommandKind, FeedSnapshot, Person, Point3, Setpoint, State, VehicleSnapshot
-from air.pad_geometry import horizontal_distance, nearest_first
+from air.mission_types import CommandKind, FeedSnapshot, Point3, Setpoint, State, VehicleSnapshot
+from air.pad_geometry import nearest_first
+from air.zone_watch import ZoneWatch, zone_data
 
-Zone = list[tuple[float, Person]]
-ZONE_HORIZON_S = 2.0
-ZONE_MIN_SPEED_MPS = 0.25  # slower fitted speeds are a standing person's noise
 
 
 class LandingZone:
@@ -106,8 +95,7 @@ class LandingZone:
         self._landing_on_pad = True
         self._lowbat_noted = False
         self._hover_feed_known = True
-        self._motion = MotionEstimator()
-        self._seen: dict[int, tuple[float, Person]] = {}
+        self._watch = ZoneWatch(flight.config, flight.geometry)
         self._log.on_enter(self._entered)
         self.plan = StatePlan(
             logic={
@@ -143,34 +131,13 @@ class LandingZone:
 
     def _observe(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
         if feed.known:
-            self._motion.update(vehicle.t, feed.persons)
+            self._watch.motion.update(vehicle.t, feed.persons)
 
     def _remembering(self, logic):
         """``logic`` given the feed with the hidden persons added (see the module docstring)."""
         def with_memory(vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
-            logic(vehicle, self._with_hidden(vehicle, feed))
+            logic(vehicle, self._watch.with_hidden(vehicle, feed))
         return with_memory
-
-    def _with_hidden(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> FeedSnapshot:
-        if not feed.known or self._geometry.centre is None:
-            return feed
-        t, centre, radius = vehicle.t, self._geometry.centre, self._zone_radius(vehicle)
-        reported = set()
-        for p in feed.persons:
-            reported.add(p.track_id)
-            self._seen[p.track_id] = (t, p)
-        hidden = []
-        for track_id, (seen_t, p) in list(self._seen.items()):
-            if track_id in reported:
-                continue
-            inside = horizontal_distance((p.north, p.east), centre) <= radius
-            if t - seen_t > self._config.hidden_hold_s or not inside:
-                del self._seen[track_id]
-            else:
-                hidden.append(p)
-        if not hidden:
-            return feed
-        return FeedSnapshot(True, feed.reason, feed.persons + tuple(hidden), feed.age_s, feed.frame_seq)
 
     def _entered(self, new: State, old: State) -> None:
         if not (old is State.RETREAT and new is State.HOVER):
@@ -183,48 +150,10 @@ class LandingZone:
         self._hover_feed_known = True
 
     # ------------------------------------------------------------------------------ helpers
-    def _accuracy(self, vehicle: VehicleSnapshot) -> float:
-        """PX4's horizontal position accuracy (m), or the assumed one while none is reported."""
-        return self._config.default_accuracy if vehicle.horizontal_accuracy is None else vehicle.horizontal_accuracy
-
-    def _margin(self, vehicle: VehicleSnapshot) -> float:
-        """What a landing keeps from people beyond r_danger: the perception margin plus k * accuracy."""
-        return self._config.danger_margin + self._config.accuracy_k * self._accuracy(vehicle)
-
-    def _zone_radius(self, vehicle: VehicleSnapshot) -> float:
-        return max(self._config.r_scan, self._config.r_danger + self._margin(vehicle))
-
-    def _zone(self, feed: FeedSnapshot, vehicle: VehicleSnapshot) -> Zone:
-        """Persons in the zone, or heading into it within ZONE_HORIZON_S, nearest first (empty when unknown)."""
-        if not feed.known:
-            return []
-        centre = self._geometry.require_centre()
-        pad, radius = (centre[0], centre[1]), self._zone_radius(vehicle)
-        zone = []
-        for d, p in nearest_first(feed.persons, centre):
-            if d > radius:
-                velocity = self._motion.velocity(p.track_id)
-                if (velocity is None or math.hypot(*velocity) < ZONE_MIN_SPEED_MPS
-                        or closest_approach((p.north, p.east), velocity, pad, ZONE_HORIZON_S) > radius):
-                    continue
-            zone.append((d, p))
-        return zone
-
     def _retreat_point(self, vehicle: VehicleSnapshot) -> Point3:
         """The retreat point, at the safe height when that is higher."""
         n, e, d = self._geometry.retreat_point()
         return (n, e, min(d, self._geometry.safe_d(vehicle)))
-
-    @staticmethod
-    def _zone_data(feed: FeedSnapshot, zone: Zone) -> dict[str, Any]:
-        data: dict[str, Any] = {"feed_known": feed.known, "persons": len(feed.persons) if feed.known else None,
-                                "in_zone": len(zone)}
-        if zone:
-            data["nearest_m"] = r3(zone[0][0])
-            data["nearest_track"] = zone[0][1].track_id
-        if not feed.known:
-            data["feed_reason"] = feed.reason
-        return data
 
     def _climbed(self, vehicle: VehicleSnapshot) -> None:
         if self._climb_leg is not None and self._geometry.reached(vehicle, self._climb_leg):
@@ -270,7 +199,7 @@ class LandingZone:
         return self._climb_leg is None and not self._withheld and self.spots.due()
 
     def _plan(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
-        self.spots.plan(feed, margin=self._margin(vehicle), accuracy=self._accuracy(vehicle))
+        self.spots.plan(feed, margin=self._watch.margin(vehicle), accuracy=self._watch.accuracy(vehicle))
 
     # ----------------------------------------------------------------------------- PRELANDING
     def _logic_prelanding(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
@@ -279,10 +208,10 @@ class LandingZone:
             centre = self._geometry.require_centre()
             self._enter_hold((centre[0], centre[1], self._geometry.safe_d(vehicle)), State.PRELANDING,
                              f"pad feed unknown ({feed.reason}): holding above the pad at the safe height, not "
-                             "descending", "feed_unknown", self._zone_data(feed, []))
+                             "descending", "feed_unknown", zone_data(feed, []))
             return
-        zone = self._zone(feed, vehicle)
-        data = self._zone_data(feed, zone)
+        zone = self._watch.zone(feed, vehicle)
+        data = zone_data(feed, zone)
         if zone:
             nearest, hovered = zone[0][0], self._hover.banked
             if battery_is_low(vehicle, cfg):
@@ -327,12 +256,12 @@ class LandingZone:
             self._log.note("pad feed known again" if feed.known else f"pad feed unknown ({feed.reason}): keep "
                            "hovering, the timer runs; an emergency landing waits for a known feed",
                            "feed_known" if feed.known else "feed_unknown",
-                           {**self._zone_data(feed, []), "timer_s": r3(hovered)})
+                           {**zone_data(feed, []), "timer_s": r3(hovered)})
         if not feed.known:
             self._clear.hold(False, t)
             return
-        zone = self._zone(feed, vehicle)
-        data = {**self._zone_data(feed, zone), "timer_s": r3(hovered)}
+        zone = self._watch.zone(feed, vehicle)
+        data = {**zone_data(feed, zone), "timer_s": r3(hovered)}
         clear_for = self._clear.hold(not zone, t)
         if not zone:
             if self._clear.enough(clear_for):
@@ -353,17 +282,17 @@ class LandingZone:
         if not feed.known:
             self._enter_hold(self._geometry.safe_altitude(vehicle), State.EMERGENCY_LANDING,
                              f"pad feed unknown ({feed.reason}) during the emergency landing: holding at the safe "
-                             "height, not descending", "feed_unknown", {**self._zone_data(feed, []),
+                             "height, not descending", "feed_unknown", {**zone_data(feed, []),
                                                                         "spot": r3p(spots.spot)})
             return
         self._climbed(vehicle)
-        zone = self._zone(feed, vehicle)
+        zone = self._watch.zone(feed, vehicle)
         spot = spots.spot
         if spot is None:
             clear_for = self._clear.hold(not zone, self._log.t)
             if self._clear.enough(clear_for):
                 self._log.go(State.PRELANDING, f"zone clear for {clear_for:.2f} s while no spot was found: back to "
-                             "pre-landing", "zone_clear", {**self._zone_data(feed, zone), "clear_s": r3(clear_for)})
+                             "pre-landing", "zone_clear", {**zone_data(feed, zone), "clear_s": r3(clear_for)})
             elif zone and self._may_plan():
                 self._plan(vehicle, feed)
             return
@@ -381,7 +310,7 @@ class LandingZone:
         above_spot = (spot[0], spot[1], self._geometry.safe_d(vehicle))
         if self._climb_leg is None and self._geometry.reached(vehicle, above_spot):
             self._log.go(State.LANDING, f"above the emergency spot ({spot[0]:.2f}, {spot[1]:.2f}) at the safe "
-                         "height: descending", "spot_reached", {**self._zone_data(feed, zone), "target": r3p(spot)})
+                         "height: descending", "spot_reached", {**zone_data(feed, zone), "target": r3p(spot)})
             self._landing_on_pad = False
             self._flight.land_offboard(spot, vehicle)
 
@@ -410,15 +339,15 @@ class LandingZone:
             resume = State.PRELANDING if self._landing_on_pad else State.EMERGENCY_LANDING
             self._enter_hold((target[0], target[1], self._geometry.safe_d(vehicle)), resume,
                              f"pad feed unknown ({feed.reason}) during the descent: stopping, climbing to the "
-                             "safe height and holding", "feed_unknown", self._zone_data(feed, []))
+                             "safe height and holding", "feed_unknown", zone_data(feed, []))
             return
         if self._landing_on_pad:
-            zone = self._zone(feed, vehicle)
+            zone = self._watch.zone(feed, vehicle)
             if zone:
-                radius = self._zone_radius(vehicle)
+                radius = self._watch.radius(vehicle)
                 self._enter_retreat(vehicle, f"person at {zone[0][0]:.2f} m in the zone ({radius:g} m) during the "
                                     "descent: landing aborted, climbing back", "landing_aborted",
-                                    self._zone_data(feed, zone), climb=True)
+                                    zone_data(feed, zone), climb=True)
             return
         self._watch_spot(vehicle, feed, target)
 
@@ -434,7 +363,7 @@ class LandingZone:
         assert vehicle.position is not None
         to_touchdown_s = max(0.0, self._geometry.require_centre()[2] - vehicle.position[2]) / self._config.landing_speed
         for person in feed.persons:
-            velocity = self._motion.velocity(person.track_id)
+            velocity = self._watch.motion.velocity(person.track_id)
             if velocity is None:
                 continue
             nearest = closest_approach((person.north, person.east), velocity, target, to_touchdown_s)
@@ -456,7 +385,7 @@ class LandingZone:
             return  # holding for good (PX4 refused to land, no pad known): the operator decides
         if feed.known:
             self._log.go(resume, f"pad feed known: resuming {resume.value}", "feed_known",
-                         self._zone_data(feed, self._zone(feed, vehicle)))
+                         zone_data(feed, self._watch.zone(feed, vehicle)))
             if resume is State.EMERGENCY_LANDING:
                 self.spots.forget()
                 self._hover_point = self._flight.hold_point

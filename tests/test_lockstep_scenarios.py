@@ -4,6 +4,8 @@ judge: outcomes, and no breach but the documented findings."""
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from air.mission import Mission
@@ -57,8 +59,11 @@ def test_the_world_is_a_parameter():
 
 def test_a_blind_pad_lands_at_the_pad_and_the_monitor_measures_the_true_person():
     """Perception is a parameter: a pad that reports nobody lets the FSM land on the pad at once,
-    and the safety monitor, which sees the world's true people, measures the person 1.5 m away."""
+    and the safety monitor, which sees the world's true people, measures the person (who walked in
+    to stand at (1.5, 0)) from the TRUE touchdown, wherever PX4's estimate error put it."""
     result = run_lockstep(load_scenario("person_stays"), seed=0, mission_factory=Mission,
                           perception=lambda world: (lambda t: ()))
     assert "HOVER" not in result.states and result.outcome == "landed" and result.target_spot is None
-    assert abs(result.min_person_distance_at_touchdown - 1.5) < 0.1
+    true_distance = math.dist(result.touchdown, (1.5, 0.0))
+    assert result.min_person_distance_at_touchdown == pytest.approx(true_distance, abs=1e-6)
+    assert math.hypot(*result.touchdown) < 0.6  # on the pad, within PX4's estimate error

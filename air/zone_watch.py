@@ -1,0 +1,97 @@
+"""Who is in the landing zone (pure): the zone's radius, the margin a landing keeps from people,
+the persons in it or heading into it, and the hidden persons it keeps.
+
+Xc: the pad; "in the zone": within ``r_scan`` of Xc, horizontally, or within
+``r_danger + danger_margin + accuracy_k * accuracy`` of it when that is larger (accuracy: PX4's
+reported horizontal position accuracy, ``default_accuracy`` while none is reported: the vehicle
+is only known to be that near the pad); a tracked person whose straight path enters the zone
+within ``ZONE_HORIZON_S`` (about a climb out of the props' reach), walking faster than
+``ZONE_MIN_SPEED_MPS``, counts as in it.
+A person no longer reported who was last seen in the zone did not walk out of the camera's view:
+they are hidden (an occlusion burst outlasts the ground tracker's hold), so the landing zone keeps
+them where they were last seen for ``hidden_hold_s`` more (for the zone, the spot and its watch).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from air.approach import MotionEstimator, closest_approach
+from air.mission_config import MissionConfig
+from air.mission_log import r3
+from air.mission_types import FeedSnapshot, Person, VehicleSnapshot
+from air.pad_geometry import PadGeometry, horizontal_distance, nearest_first
+
+Zone = list[tuple[float, Person]]
+ZONE_HORIZON_S = 2.0
+ZONE_MIN_SPEED_MPS = 0.25  # slower fitted speeds are a standing person's noise
+
+
+class ZoneWatch:
+    """The persons around the pad as the landing zone sees them (see the module docstring)."""
+
+    def __init__(self, config: MissionConfig, geometry: PadGeometry) -> None:
+        self._config = config
+        self._geometry = geometry
+        self.motion = MotionEstimator()
+        self._seen: dict[int, tuple[float, Person]] = {}
+
+    def accuracy(self, vehicle: VehicleSnapshot) -> float:
+        """PX4's horizontal position accuracy (m), or the assumed one while none is reported."""
+        return self._config.default_accuracy if vehicle.horizontal_accuracy is None else vehicle.horizontal_accuracy
+
+    def margin(self, vehicle: VehicleSnapshot) -> float:
+        """What a landing keeps from people beyond r_danger: the perception margin plus k * accuracy."""
+        return self._config.danger_margin + self._config.accuracy_k * self.accuracy(vehicle)
+
+    def radius(self, vehicle: VehicleSnapshot) -> float:
+        return max(self._config.r_scan, self._config.r_danger + self.margin(vehicle))
+
+    def zone(self, feed: FeedSnapshot, vehicle: VehicleSnapshot) -> Zone:
+        """Persons in the zone, or heading into it within ZONE_HORIZON_S, nearest first (empty when unknown)."""
+        if not feed.known:
+            return []
+        centre = self._geometry.require_centre()
+        pad, radius = (centre[0], centre[1]), self.radius(vehicle)
+        zone = []
+        for d, p in nearest_first(feed.persons, centre):
+            if d > radius:
+                velocity = self.motion.velocity(p.track_id)
+                if (velocity is None or math.hypot(*velocity) < ZONE_MIN_SPEED_MPS
+                        or closest_approach((p.north, p.east), velocity, pad, ZONE_HORIZON_S) > radius):
+                    continue
+            zone.append((d, p))
+        return zone
+
+    def with_hidden(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> FeedSnapshot:
+        if not feed.known or self._geometry.centre is None:
+            return feed
+        t, centre, radius = vehicle.t, self._geometry.centre, self.radius(vehicle)
+        reported = set()
+        for p in feed.persons:
+            reported.add(p.track_id)
+            self._seen[p.track_id] = (t, p)
+        hidden = []
+        for track_id, (seen_t, p) in list(self._seen.items()):
+            if track_id in reported:
+                continue
+            inside = horizontal_distance((p.north, p.east), centre) <= radius
+            if t - seen_t > self._config.hidden_hold_s or not inside:
+                del self._seen[track_id]
+            else:
+                hidden.append(p)
+        if not hidden:
+            return feed
+        return FeedSnapshot(True, feed.reason, feed.persons + tuple(hidden), feed.age_s, feed.frame_seq)
+
+
+def zone_data(feed: FeedSnapshot, zone: Zone) -> dict[str, Any]:
+    data: dict[str, Any] = {"feed_known": feed.known, "persons": len(feed.persons) if feed.known else None,
+                            "in_zone": len(zone)}
+    if zone:
+        data["nearest_m"] = r3(zone[0][0])
+        data["nearest_track"] = zone[0][1].track_id
+    if not feed.known:
+        data["feed_reason"] = feed.reason
+    return data
