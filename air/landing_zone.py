@@ -16,8 +16,9 @@ RETREAT / HOVER
     of a descent); HOVER on arrival. The hover timer counts the time hovering at the retreat point,
     as the paper's danger counter does (it counts detections while the vehicle hovers and waits
     there): it starts on arrival (HOVER), not while flying there. Zone clear for
-    ``clear_dwell_s``: PRELANDING. Someone in the zone (known feed) and the timer past ``hover_timeout_s`` or the battery low: EMERGENCY_LANDING. An
-    unknown feed keeps it hovering (the timer runs; the emergency waits for a known feed).
+    ``clear_dwell_s``: PRELANDING. Someone in the zone (known feed) and the timer past
+    ``hover_timeout_s`` or the battery low: EMERGENCY_LANDING. An unknown feed keeps it hovering
+    (the timer runs; the emergency waits for a known feed).
 EMERGENCY_LANDING
     Climb to the safe height first (vertically, where the vehicle is); then solve for a spot with
     all persons seen, keeping ``r_danger + danger_margin + accuracy_k * accuracy`` from each
