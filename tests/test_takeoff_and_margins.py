@@ -87,8 +87,10 @@ def _hover_with_accuracy(m: Mission, hacc: float, vacc: float) -> Rig:
 
 def test_landing_margin_grows_with_the_reported_accuracy_and_the_safe_height_with_the_vertical() -> None:
     solver = FakeSolver(ok(-1.0, 0.0))
-    m = Mission(config(hover_timeout_s=0.1, accuracy_k=2.0), solver=solver)
+    # the hover timer starts at the retreat point (2.25 s): 0.6 s later, at 3.0 s, it has run out
+    m = Mission(config(hover_timeout_s=0.6, accuracy_k=2.0), solver=solver)
     rig = _hover_with_accuracy(m, 0.5, 0.25)
+    assert m.state is State.HOVER
     d = rig.step(3.0, people((1.0, 0.0)), pos=RETREAT_PT)
     assert m.state is State.EMERGENCY_LANDING and solver.problems == []  # climbing to 2.75 m first
     assert d.setpoint == Setpoint((0.0, 0.0, -2.75))
@@ -185,7 +187,7 @@ def test_the_simulated_px4_sends_its_estimator_accuracy() -> None:
     from panodock.harness.px4.model import Px4Model
 
     mav = common.MAVLink(None)
-    perfect, drifting = Px4Model(), Px4Model(noise=EstimatorNoise(0.8, 60.0, 0.5, 30.0))
+    perfect, drifting = Px4Model(noise=False), Px4Model(noise=EstimatorNoise(0.8, 60.0, 0.5, 30.0))
     assert tm.estimator_status(mav, perfect, 1.0).pos_horiz_accuracy == 0.0
     status = tm.estimator_status(mav, drifting, 1.0)
     assert abs(status.pos_horiz_accuracy - 0.8 * 2 ** 0.5) < 1e-6 and status.pos_vert_accuracy == 0.5
