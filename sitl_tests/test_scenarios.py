@@ -3,6 +3,8 @@ independent judge's rules at all."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import pytest
 
 from panodock.harness.sim.closed_loop import SIM_HOOKS, RunOptions, run_scenario
@@ -51,7 +53,10 @@ def test_scenario_over_real_sockets(name, fcu_url, fly):
 def test_alpha_flag_changes_the_spot(fcu_url):
     if fcu_url:
         pytest.skip("compares two runs on the simulated vehicle")
-    scenario = load_scenario("two_people_alpha")
+    # a 1.5 m search radius: with the landing margin widened by PX4's reported accuracy, the 1 m
+    # circle leaves the optimizer one feasible corner whatever alpha says (both spots 1.90 m away)
+    base = load_scenario("two_people_alpha")
+    scenario = dataclasses.replace(base, params={**base.params, "PDA_R_SEARCH": 1.5})
     near_person = (0.9, 0.0)
     distances = []
     for alpha in (0.0, 2.0):
