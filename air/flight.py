@@ -23,8 +23,9 @@ Decisions
   the take-off zone nor heading there, for ``takeoff_clear_s``; until then the vehicle waits on
   the ground, disarmed (each reason logged once); after ``takeoff_wait_s`` it refuses (ABORTED on
   the ground, cause ``takeoff_refused``). Armed but not yet off the ground (PX4's landed state),
-  someone entering or heading into the zone aborts the take-off: DISARM with the setpoint on the
-  ground, then ABORTED (``takeoff_aborted``); lifted off first, it climbs on.
+  someone entering or heading into the zone, or a low battery, aborts the take-off: DISARM with
+  the setpoint on the ground, then ABORTED (``takeoff_aborted``); lifted off first, it climbs on.
+  The take-off climbs straight up from where the vehicle stood on the pad when it armed.
 * "Airborne at start": landed_state 2, 3 or 4, or armed while not reported on the ground (a
   restarted air unit). In OFFBOARD, or in AUTO.LOITER (PX4's Hold: the offboard-loss failsafe
   the preflight asks for, COM_OBL_RC_ACT 5), with the pad's position known, it takes the flight
@@ -41,7 +42,7 @@ Decisions
 * PX4 link loss (not connected, or no position): no decision at all; the last setpoint's
   position is held without its velocity feed-forward (a descent stops where it had got to rather
   than going on blind); one event when it goes and one when it comes back.
-* A low battery during TAKEOFF or MISSION goes to PRELANDING at once (unless the mission says
+* A low battery during TAKEOFF (once off the ground) or MISSION goes to PRELANDING at once (unless the mission says
   otherwise: the paper's algorithm has no battery rule).
 """
 
@@ -119,6 +120,7 @@ class Flight:
         self._hold_settle = False
         self._takeback = False
         self._takeoff_abort = False
+        self._takeoff_from: Point2 | None = None
         self._gate = TakeoffGate(config, self.log)
         self._logic: dict[State, Logic] = {
             State.INIT: self._logic_init,
@@ -130,7 +132,7 @@ class Flight:
         self._aim: dict[State, Aim] = {
             State.INIT: lambda v: None if self._home is None else Setpoint(self._home),
             State.TAKEOFF: lambda v: Setpoint(self._home if self._takeoff_abort and self._home is not None
-                                              else self.geometry.takeoff_point()),
+                                              else self._takeoff_point()),
             State.MISSION: lambda v: Setpoint(self.geometry.waypoint_point(self._waypoint_index)),
             State.LANDING: lambda v: self.descent.aim(),
             State.HOLD: lambda v: None if self._hold_point is None else Setpoint(self._hold_point),
@@ -253,8 +255,12 @@ class Flight:
             self._take_back(vehicle, offboard, in_offboard)
             return
         if offboard.accepted_at is not None and in_offboard and vehicle.armed:
+            assert vehicle.position is not None
+            centre = self.geometry.require_centre()
+            if math.hypot(vehicle.position[0] - centre[0], vehicle.position[1] - centre[1]) <= cfg.r_search:
+                self._takeoff_from = (vehicle.position[0], vehicle.position[1])  # on the pad: straight up
             self.log.go(State.TAKEOFF, "armed in OFFBOARD: taking off", "armed",
-                        {"takeoff_point": r3p(self.geometry.takeoff_point()), "centre": r3p(self.geometry.centre)})
+                        {"takeoff_point": r3p(self._takeoff_point()), "centre": r3p(self.geometry.centre)})
             return
         if offboard.accepted_at is None or not in_offboard:
             if offboard.accepted_at is not None and t - offboard.accepted_at >= cfg.command_timeout_s:
@@ -353,7 +359,7 @@ class Flight:
             return
         if self._battery_cuts_short(vehicle):
             return
-        if self.geometry.reached(vehicle, self.geometry.takeoff_point()):
+        if self.geometry.reached(vehicle, self._takeoff_point()):
             data = {"position": r3p(vehicle.position)}
             if self.config.waypoints:
                 self._waypoint_index = 0
@@ -362,9 +368,18 @@ class Flight:
                 self.log.go(State.PRELANDING, "take-off height reached, no waypoints: pre-landing", "takeoff_done",
                             data)
 
+    def _takeoff_point(self) -> Point3:
+        """Straight up from where the vehicle stood on the pad when it armed (its estimate drifts while
+        it waits on the ground: a take-off to the pad's estimated position would slide it off the
+        pad, towards people outside the checked zone); above the pad when it armed elsewhere."""
+        point = self.geometry.takeoff_point()
+        if self._takeoff_from is None:
+            return point
+        return (self._takeoff_from[0], self._takeoff_from[1], point[2])
+
     def _abort_takeoff(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> bool:
-        """Someone in or heading into the take-off zone while still on the ground (PX4 says so, and
-        below ``ON_GROUND_M``): disarm there. Lifted off before PX4 disarms: climb on."""
+        """Someone in or heading into the take-off zone, or a low battery, while still on the ground
+        (PX4 says so, and below ``ON_GROUND_M``): disarm there. Lifted off before PX4 disarms: climb on."""
         t = self.log.t
         assert vehicle.position is not None
         height = self.geometry.require_centre()[2] - vehicle.position[2]
@@ -378,6 +393,8 @@ class Flight:
             if not on_ground or self._home is None:
                 return False
             why = self._gate.blocked(vehicle, feed, self.geometry.require_centre())
+            if why is None and self._battery_cuts_transit and battery_is_low(vehicle, self.config):
+                why = f"battery low ({battery_text(vehicle)})"
             if why is None:
                 return False
             self._takeoff_abort = True

@@ -248,3 +248,12 @@ def test_a_take_off_abort_that_px4_does_not_take_before_lift_off_climbs_on() -> 
     m.command_result(DISARM, False, 2.125, "temporarily rejected")
     d = rig.step(2.25, people((2.0, 0.0)), pos=(0.0, 0.0, -0.375), landed=3)
     assert causes(d) == ["command_failed", "takeoff_abort_failed"] and d.setpoint == Setpoint((0.0, 0.0, -2.5))
+
+
+def test_a_low_battery_before_lift_off_aborts_the_take_off() -> None:
+    from tests.mission_rig import DISARM, launch
+
+    m = Mission(config())
+    rig = launch(m)
+    d = rig.step(1.75, battery=0.125)
+    assert causes(d) == ["takeoff_abort"] and kinds(d) == [DISARM] and m.state is State.TAKEOFF
