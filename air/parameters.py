@@ -56,8 +56,8 @@ AIR_PARAMS = ParamTable("air", "PDA_", [
     P("PDA_OFFB_BACKOFF", "float", 1.0, 0.1, 30.0, "s", "First wait before retrying OFFBOARD (doubles each time)."),
     P("PDA_CMD_TMO", "float", 1.5, 0.2, 10.0, "s", "Time to wait for a COMMAND_ACK."),
     P("PDA_TKO_CLEAR", "float", 3.0, 0.0, 60.0, "s",
-      "Before arming, nobody within PDA_R_SCAN + 2 PDA_R_MARGIN + PX4's horizontal accuracy of the pad (nor "
-      "heading there) for this long (fresh feed throughout); longer than an occlusion burst."),
+      "Before arming, nobody within PDA_R_SCAN plus twice PDA_R_MARGIN of the pad (nor heading there) for this "
+      "long (fresh feed throughout); longer than an occlusion burst."),
     P("PDA_TKO_WAIT", "float", 45.0, 1.0, 3600.0, "s",
       "How long to wait on the ground, disarmed, for the take-off zone to clear before refusing to fly."),
     P("PDA_TKO_HORIZON", "float", 4.0, 0.0, 30.0, "s",

@@ -1,11 +1,9 @@
 """The pre-arm people check (pure): nobody near the pad, nor heading there, before the motors spin.
 
-The vehicle arms and takes off beside the pad camera, so the take-off zone is the scan zone and
-twice the perception margin (a person's distance from the camera is biased by up to about two
-margins) and PX4's reported horizontal accuracy once (while it climbs, the vehicle drifts from
-the pad by as much as its estimate has drifted since boot): within
-``r_scan + 2 * danger_margin + accuracy`` of the pad (``default_accuracy`` while none is
-reported). Before asking ARM:
+The vehicle arms and takes off from the pad, beside its camera, straight up from where it stands
+(:mod:`air.flight`: its drifting estimate does not slide it off the pad), so the take-off zone is
+the scan zone and twice the perception margin (a person's distance from the camera is biased by
+up to about two margins): within ``r_scan + 2 * danger_margin`` of the pad. Before asking ARM:
 
 * the feed must be known (no data is not "no people");
 * a detection counts once its track has been reported for ``PERSIST_S`` without a gap (a
@@ -83,9 +81,7 @@ class TakeoffGate:
 
     def radius(self, vehicle: VehicleSnapshot) -> float:
         """The take-off zone around the pad (metres)."""
-        cfg = self._config
-        accuracy = cfg.default_accuracy if vehicle.horizontal_accuracy is None else vehicle.horizontal_accuracy
-        return cfg.r_scan + 2.0 * cfg.danger_margin + accuracy
+        return self._config.r_scan + 2.0 * self._config.danger_margin
 
     def check(self, vehicle: VehicleSnapshot, feed: FeedSnapshot, centre: Point3) -> str:
         """GO, WAIT or REFUSE at the log's time."""
