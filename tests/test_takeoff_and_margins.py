@@ -98,6 +98,7 @@ def test_landing_margin_grows_with_the_reported_accuracy_and_the_safe_height_wit
     assert [p.r_danger for p in solver.problems] == [0.5 + 0.3 + 2.0 * 0.5]
     assert d.setpoint == Setpoint((-1.0, 0.0, -2.75)) and m.target_spot == (-1.0, 0.0)
     assert m.events[-1].data["accuracy_m"] == 0.5
+    assert abs(m._zone.spots.watch_radius - (0.5 + 1.3 - 0.15)) < 1e-9  # covers where the vehicle may be
 
 
 def test_no_reported_accuracy_assumes_the_default() -> None:
@@ -249,3 +250,12 @@ def test_a_take_off_abort_that_px4_does_not_take_before_lift_off_climbs_on() -> 
     m.command_result(DISARM, False, 2.125, "temporarily rejected")
     d = rig.step(2.25, people((2.0, 0.0)), pos=(0.0, 0.0, -0.375), landed=3)
     assert causes(d) == ["command_failed", "takeoff_abort_failed"] and d.setpoint == Setpoint((0.0, 0.0, -2.5))
+
+
+def test_a_low_battery_before_lift_off_aborts_the_take_off() -> None:
+    from tests.mission_rig import DISARM, launch
+
+    m = Mission(config())
+    rig = launch(m)
+    d = rig.step(1.75, battery=0.125)
+    assert causes(d) == ["takeoff_abort"] and kinds(d) == [DISARM] and m.state is State.TAKEOFF
