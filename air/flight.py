@@ -49,8 +49,7 @@ Decisions
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from collections.abc import Mapping
 from typing import Any
 
 from air.battery import battery_is_low, battery_text
@@ -70,28 +69,10 @@ from air.mission_types import (
     VehicleSnapshot,
 )
 from air.pad_geometry import PadGeometry
+from air.state_plan import Aim, Logic, StatePlan
 from air.takeoff_gate import GO, ON_GROUND_M, REFUSE, TakeoffGate
 from panodock.px4 import (AIRBORNE_LANDED_STATES, LANDED_STATE_ON_GROUND, MAIN_AUTO, MAIN_OFFBOARD,
                           SUB_AUTO_LOITER)
-
-Logic = Callable[[VehicleSnapshot, FeedSnapshot], None]
-Aim = Callable[[VehicleSnapshot], "Setpoint | None"]
-
-
-def _ignore(vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
-    """Nothing to do."""
-
-
-@dataclass(frozen=True)
-class StatePlan:
-    """What a mission adds to the flight: the decisions (``logic``) and setpoints (``aim``) of the
-    states it owns, and what it does first with every feed (``observe``, in every non-terminal step,
-    also while PX4's link is lost)."""
-
-    logic: Mapping[State, Logic] = field(default_factory=dict)
-    aim: Mapping[State, Aim] = field(default_factory=dict)
-    observe: Logic = _ignore
-
 
 class Flight:
     """The flight part of a mission; see the module docstring.

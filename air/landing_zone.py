@@ -68,11 +68,12 @@ from typing import Any
 from air.approach import closest_approach
 from air.battery import battery_is_low, battery_text
 from air.dwell import Dwell
-from air.flight import Flight, StatePlan
+from air.flight import Flight
 from air.landing_spot import LandingSpots, Solver
 from air.mission_log import r3, r3p
 from air.mission_types import CommandKind, FeedSnapshot, Point3, Setpoint, State, VehicleSnapshot
 from air.pad_geometry import nearest_first
+from air.state_plan import StatePlan
 from air.zone_watch import ZoneWatch, zone_data
 
 

@@ -53,7 +53,7 @@ What the text leaves open, and what this module does
 from __future__ import annotations
 
 from air.battery import battery_is_low, battery_text
-from air.flight import Flight, StatePlan
+from air.flight import Flight
 from air.landing_optimizer import LandingSolution, paper_single_start
 from air.landing_spot import LandingSpots, Solver
 from air.mission_config import MissionConfig
@@ -70,6 +70,7 @@ from air.mission_types import (
     VehicleSnapshot,
 )
 from air.pad_geometry import nearest_first
+from air.state_plan import StatePlan
 
 __all__ = ["PaperMission"]
 
