@@ -13,8 +13,7 @@ of the configuration.
   there is no spot: a spot the vehicle cannot be sure to reach outside ``r_danger`` of everyone is
   refused, never taken with a smaller margin.
 * The watch radius around a chosen spot (someone inside it makes the mission re-plan) is
-  ``r_danger`` plus the margin used less half of ``danger_margin`` (so with the accuracy term the
-  watch covers where the vehicle may truly be, not only the spot), and at least half the margin.
+  ``r_danger`` plus half the margin used.
 * No feasible spot: no spot; each new reason is logged once (re-solving gives the same answer
   most of the time). Re-solving is rate-limited by the caller with :meth:`LandingSpots.due`
   (``replan_interval_s``).
@@ -92,7 +91,7 @@ class LandingSpots:
         persons = tuple((p.north, p.east) for p in feed.persons)
         margin = cfg.danger_margin if margin is None else margin
         solution = self.solve(persons, r_danger=cfg.r_danger + margin)
-        self._watch_radius = cfg.r_danger + max(margin - cfg.danger_margin / 2, margin / 2)
+        self._watch_radius = cfg.r_danger + margin / 2
         data: dict[str, Any] = {"persons": len(persons), "reason": solution.reason, "starts": solution.starts,
                                 "margin_m": margin}
         if accuracy is not None:

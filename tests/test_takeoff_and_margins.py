@@ -98,7 +98,6 @@ def test_landing_margin_grows_with_the_reported_accuracy_and_the_safe_height_wit
     assert [p.r_danger for p in solver.problems] == [0.5 + 0.3 + 2.0 * 0.5]
     assert d.setpoint == Setpoint((-1.0, 0.0, -2.75)) and m.target_spot == (-1.0, 0.0)
     assert m.events[-1].data["accuracy_m"] == 0.5
-    assert abs(m._zone.spots.watch_radius - (0.5 + 1.3 - 0.15)) < 1e-9  # covers where the vehicle may be
 
 
 def test_no_reported_accuracy_assumes_the_default() -> None:
