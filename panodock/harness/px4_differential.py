@@ -1,5 +1,6 @@
 """One scripted MAVLink client flown against real PX4 SITL and against the simulated PX4, so the
-simulated one is held to the real one (``panodock sim --differential``).
+simulated one is held to the real one (``PANODOCK_FCU=px4-sitl pytest
+sitl_tests/test_px4_differential.py``, which writes ``docs/px4_differential.md``).
 
 The script is what a companion does, written with plain pymavlink (not the air unit): wait for the
 heartbeat, request streams, one setpoint then OFFBOARD, arm until pre-arm passes, climb to 2.5 m on
