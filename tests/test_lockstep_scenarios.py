@@ -38,11 +38,8 @@ def test_alpha_moves_the_spot_away_from_the_person_nearest_the_pad():
 def test_small_monte_carlo_batch_breaks_no_rule():
     report = run_monte_carlo(24, seed=7, algorithm="ours", workers=1)
     assert report["runs"] == 24 and report["crashed"] == 0
-    # the easy world: runs with someone within r_s at the start wait on the ground and refuse; run 7
-    # (someone walking about each new spot) uses up the re-plan cap and holds at the safe height past
-    # the judge's hover bound: a liveness failure, reported apart from safety
-    assert report["by_rule"] == {"hover_too_long": 1} and report["liveness_failures"] == 1
-    assert report["safety_violations"] == 0
+    # the easy world: runs with someone within r_s at the start wait on the ground and refuse
+    assert report["by_rule"] == {} and report["liveness_failures"] == 0 and report["safety_violations"] == 0
     assert report["landed"] + report["holding"] + report["pilot"] + report["aborted"] == 24
 
 
