@@ -21,6 +21,22 @@ if [ "$version" != "3.11" ]; then
   echo "[setup] error: $PY is Python $version; PanoDock's pinned CPU torch needs Python 3.11 (another Python pulls a 530 MB CUDA torch). Install python3.11 and run: PYTHON=python3.11 scripts/setup.sh (or the air unit only: pip install -c constraints.txt -e .)" >&2
   exit 2
 fi
+# System packages some tests need: Debian's chromium and chromium-driver (the operator page's browser
+# test drives the system browser through Selenium; nothing downloads a browser) and mosquitto (the
+# MQTT tests' broker). Installed only when missing, so a re-run costs nothing.
+missing=()
+command -v chromium >/dev/null 2>&1 || missing+=(chromium)
+[ -x /usr/bin/chromedriver ] || missing+=(chromium-driver)
+command -v mosquitto >/dev/null 2>&1 || [ -x /usr/sbin/mosquitto ] || missing+=(mosquitto)
+if [ ${#missing[@]} -gt 0 ]; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+    step "installing Debian packages: ${missing[*]}"
+    apt-get update -qq >/dev/null
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+  else
+    step "warning: ${missing[*]} missing and not root (or no apt-get): the tests that need them skip"
+  fi
+fi
 if [ -x .venv/bin/python ]; then
   step "using .venv ($(.venv/bin/python --version))"
 else
