@@ -13,6 +13,10 @@ Without a detector or distance model the pad still runs and says so: its status 
 
 MQTT topics (``--mqtt``): ``panodock/<pad>/status`` (retained, last will "offline"),
 ``panodock/<pad>/persons``, ``panodock/<pad>/landing_state``. Stops on SIGINT/SIGTERM.
+
+``--web 127.0.0.1:8080`` (or ``--web 8080``) serves the operator page (:mod:`ground.web`): the
+camera picture with boxes, the top view, the timeline and the parameters; read-only without the
+token it prints at start, which any change needs. A non-loopback host needs ``--web-remote``.
 """
 
 from __future__ import annotations
@@ -58,6 +62,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--allow-degraded", action="store_true",
                    help="run even with a start-up problem (no detector weights, no distance model, broker "
                         "unreachable): the status says so; without it such a problem stops the start")
+    p.add_argument("--web", default=None, metavar="HOST:PORT",
+                   help="serve the operator page here (PORT alone: 127.0.0.1; off by default)")
+    p.add_argument("--web-remote", action="store_true",
+                   help="allow --web on a non-loopback address (whoever reaches it sees the people around the pad)")
     p.add_argument("--json", action="store_true", help="print health changes and status as JSON lines")
     p.add_argument("--quiet", action="store_true", help="print only errors and the final summary")
     p.add_argument("--status-period", type=float, default=5.0, metavar="S", help="seconds between status lines")
@@ -105,6 +113,11 @@ def run(args: argparse.Namespace) -> int:
                 check_url(url)
         if args.mqtt and not args.allow_degraded:
             _check_broker(args.mqtt)
+        web_address = None
+        if args.web is not None:
+            from ground.web.access import parse_web_address
+
+            web_address = parse_web_address(args.web, allow_remote=args.web_remote)
         key = load_key(args.key) if args.key is not None else None
         config = GroundConfig(
             source=args.source, link_url=None if args.link == "none" else args.link, key=key,
@@ -133,6 +146,15 @@ def run(args: argparse.Namespace) -> int:
         return 2
     for problem in problems:
         console.line("warning", f"DEGRADED: {problem}")
+    web = None
+    if web_address is not None:
+        web = _start_web(pipeline, web_address, args, console)
+        if web is None:
+            if gcs is not None:
+                gcs.stop()
+            if pipeline.parts.link is not None:
+                pipeline.parts.link.close()
+            return 2
     seen = {"persons": 0, "health": None}
     pipeline.on_frame.append(lambda frame: seen.__setitem__("persons", len(frame.persons)))
 
@@ -168,6 +190,8 @@ def run(args: argparse.Namespace) -> int:
         stats = pipeline.run(duration_s=args.duration, max_frames=args.max_frames, stop_requested=lambda: stop["now"])
     finally:
         ticker.stop()
+        if web is not None:
+            web.stop()
         if gcs is not None:
             gcs.stop()
         if pipeline.parts.mqtt is not None:
@@ -184,6 +208,25 @@ def run(args: argparse.Namespace) -> int:
 
 
 _HEALTH = {}
+
+
+def _start_web(pipeline, address, args: argparse.Namespace, console):
+    """The operator page on ``address`` (None, said on stderr, when it cannot be served)."""
+    try:
+        from ground.web.live import serve
+    except ImportError as exc:
+        print(f"panodock ground: error: --web needs aiohttp ({exc}); pip install 'panodock[ground]'", file=sys.stderr)
+        return None
+    try:
+        web = serve(pipeline, address, zones=getattr(args, "web_zones", None))
+    except OSError as exc:
+        print(f"panodock ground: error: {exc}", file=sys.stderr)
+        return None
+    text = f"web page {web.url} (read-only); to change parameters open {web.url}#token={web.token}"
+    console.line("change", text, web=web.url, token=web.token)
+    if args.quiet:  # the token is shown once, at start: never swallowed
+        print(text, flush=True)
+    return web
 
 
 def _health_names() -> dict[int, str]:

@@ -90,6 +90,9 @@ class GroundPipeline:
         self.health = PadHealth(health=mavlink.PANODOCK_PAD_HEALTH_UNKNOWN)
         self.on_frame: list[Callable[[ProcessedFrame], None]] = []
         self.on_status: list[Callable[[PadHealth], None]] = []
+        # the frame with its result (e.g. for a picture); called on the send thread: must only hand off
+        self.on_camera: list[Callable[[CameraFrame, ProcessedFrame], None]] = []
+        self.on_landing_state: list[Callable[[Any], None]] = []  # each PANODOCK_LANDING_STATE received
         self.landing_state: Any = None
         self.source_ended = threading.Event()
         self._frames: LatestSlot[CameraFrame] = LatestSlot()
@@ -253,6 +256,8 @@ class GroundPipeline:
             self.parts.video.write(frame.image, processed, proc.camera)
         for callback in list(self.on_frame):
             callback(processed)
+        for view in list(self.on_camera):
+            view(frame, processed)
 
     def _read_link(self) -> None:
         link = self.parts.link
@@ -264,6 +269,8 @@ class GroundPipeline:
                 self.parts.broadcaster.answer_timesync(msg, pad_time_s=self.clock.now() - self._started_at)
             elif kind == "PANODOCK_LANDING_STATE":
                 self.landing_state = msg
+                for callback in list(self.on_landing_state):
+                    callback(msg)
                 if self.parts.mqtt is not None:
                     from ground.mqtt import landing_state_payload
 
