@@ -131,6 +131,8 @@ class PadView:
             before = self.state_band[-1][1] if self.state_band else "START"
             self.state_band.append((now, state))
             self.note(now, "state", f"{before} -> {state}" + (f": {reason}" if reason else ""))
+        elif reason:
+            self.note(now, "decision", f"{state}: {reason}")
         if reason is not None or self.landing is None or self.landing.get("state") != state:
             self.landing_reason = reason
         self.landing = dict(payload)

@@ -26,6 +26,7 @@ SUBCOMMANDS = (
     "panodock.harness.cli.models_cmd",
     "panodock.harness.cli.ground_unit_cmd",
     "panodock.harness.cli.log_cmd",
+    "panodock.harness.cli.view_cmd",
 )
 
 
