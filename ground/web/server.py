@@ -218,15 +218,7 @@ class WebServer:
         self._watching[feed.key] = self._watching.get(feed.key, 0) + 1
         pusher = asyncio.create_task(self._push(ws, feed, camera))
         try:
-            async for msg in ws:
-                if msg.type == WSMsgType.TEXT:
-                    answer = _client_message(msg.data, camera)
-                    if answer is not None:
-                        await ws.send_str(json.dumps(answer))
-                elif msg.type == WSMsgType.BINARY:
-                    await ws.send_str(json.dumps({"type": "error", "reason": "binary messages are not accepted"}))
-                else:
-                    break
+            await _answer_viewer(ws, camera)
         finally:
             pusher.cancel()
             self.viewers -= 1
@@ -263,13 +255,7 @@ class WebServer:
 
         pusher = asyncio.create_task(push())
         try:
-            async for msg in ws:
-                if msg.type == WSMsgType.TEXT:
-                    answer = _client_message(msg.data, {"on": False})
-                    if answer is not None:
-                        await ws.send_str(json.dumps(answer))
-                elif msg.type != WSMsgType.BINARY:
-                    break
+            await _answer_viewer(ws, {"on": False})
         finally:
             pusher.cancel()
         return ws
@@ -292,6 +278,22 @@ class WebServer:
                     feed.note("camera", f"picture not encoded: {exc}")
                     continue
                 feed.put_jpeg(jpeg)
+
+
+async def _answer_viewer(ws: web.WebSocketResponse, camera: dict[str, bool]) -> None:
+    """Answer a viewer's messages until it goes (a send to a closing socket ends it quietly)."""
+    try:
+        async for msg in ws:
+            if msg.type == WSMsgType.TEXT:
+                answer = _client_message(msg.data, camera)
+                if answer is not None:
+                    await ws.send_str(json.dumps(answer))
+            elif msg.type == WSMsgType.BINARY:
+                await ws.send_str(json.dumps({"type": "error", "reason": "binary messages are not accepted"}))
+            else:
+                break
+    except (ConnectionError, RuntimeError):
+        pass
 
 
 def _client_message(text: str, camera: dict[str, bool]) -> dict[str, Any] | None:

@@ -28,7 +28,8 @@
       const msg = JSON.parse(ev.data);
       if (msg.type !== "fleet") return;
       app.fleet = msg;
-      $("cards").replaceChildren(...msg.pads.map(card));
+      const pads = msg.pads.slice().sort((a, b) => (Number(a.key) - Number(b.key)) || a.key.localeCompare(b.key));
+      $("cards").replaceChildren(...pads.map(card));
       $("fleet-stats").textContent = msg.pads.length + (msg.pads.length === 1 ? " pad" : " pads");
     };
     ws.onclose = () => { $("fleet-stats").textContent = "disconnected: reconnecting…"; setTimeout(connect, 1000); };

@@ -109,7 +109,7 @@
       const x = X(L.spot[1]), y = Y(L.spot[0]);
       g.strokeStyle = "#e5484d"; g.lineWidth = 2.5;
       g.beginPath(); g.moveTo(x - 7, y - 7); g.lineTo(x + 7, y + 7); g.moveTo(x + 7, y - 7); g.lineTo(x - 7, y + 7); g.stroke();
-      g.fillStyle = "#e5484d"; g.fillText("spot", x + 9, y + 4);
+      g.fillStyle = "#e5484d"; g.fillText("spot", x - 36, y + 4);
     }
     for (const p of s.persons) {
       if (p.trail && p.trail.length > 1) {
@@ -129,7 +129,7 @@
       const x = X(L.vehicle[1]), y = Y(L.vehicle[0]);
       g.strokeStyle = "#c084fc"; g.lineWidth = 2;
       g.beginPath(); g.moveTo(x, y - 9); g.lineTo(x + 8, y + 6); g.lineTo(x - 8, y + 6); g.closePath(); g.stroke();
-      g.fillStyle = "#c084fc"; g.fillText("drone (PX4) " + (-L.vehicle[2]).toFixed(1) + " m up", x + 10, y + 14);
+      g.fillStyle = "#c084fc"; g.fillText("drone (PX4) " + (-L.vehicle[2]).toFixed(1) + " m up", x - 40, y + 22);
     }
     const F = s.drone_fix;
     if (F) {
