@@ -12,7 +12,10 @@ signed and sent over real UDP.
 ``detector_fps`` is the same ``detect`` call in a tight loop on the same frames and
 ``pipeline_fps`` the frames sent per second by the running pipeline, measured in alternating
 windows (the pipeline's detector waits while the raw loop runs) so that a drifting machine load
-hits both alike; ``ratio`` is their quotient; latencies run from capture to the send call returning,
+hits both alike; ``ratio`` is their quotient; with ``--web`` every round adds a window with the
+operator page served and one viewer connected (:mod:`panodock.harness.bench.web_viewer`; the order
+of the two pipeline windows alternates between rounds): ``pipeline_fps_web`` and ``web_ratio``
+(``pipeline_fps_web / pipeline_fps``), with what the viewer got; latencies run from capture to the send call returning,
 for frames captured inside the pipeline windows. ``ratio_per_cpu_second`` compares frames per
 second of the process's CPU time instead, which a busy shared machine disturbs less (what the
 pipeline costs beyond the detector, per frame).
@@ -71,6 +74,13 @@ def _raw_for(yolo: Any, frames: list[CameraFrame], seconds: float) -> tuple[int,
             return n, elapsed, time.process_time() - c0
 
 
+def _rate_in(sent: list[tuple[float, float]], windows: list[tuple[float, float]]) -> tuple[float, list[float]]:
+    """Frames sent per second inside ``windows`` (all together, and per window)."""
+    rounds = [sum(1 for _c, t in sent if b <= t < e) / (e - b) for b, e in windows]
+    total = sum(e - b for b, e in windows)
+    return (sum(r * (e - b) for r, (b, e) in zip(rounds, windows)) / total if total else 0.0), rounds
+
+
 def run(args: argparse.Namespace) -> dict[str, Any]:
     from ground.broadcaster import PadBroadcaster
     from ground.detector.inference.backends import BackendDetector, OnnxBackend
@@ -88,6 +98,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     from panodock.signing import SigningConfig
 
     quick = bool(getattr(args, "quick", False))
+    with_web = bool(getattr(args, "web", False))
     seed = int(getattr(args, "seed", 0))
     size = 320 if quick else 640
     rounds, raw_s, pipe_s, settle_s = (3, 1.5, 2.0, 0.3) if quick else (6, 3.0, 4.0, 0.5)
@@ -117,6 +128,8 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     latencies: list[float] = []
     persons: list[int] = []
     windows: list[tuple[float, float]] = []
+    web_windows: list[tuple[float, float]] = []
+    viewer = None
     sent: list[tuple[float, float]] = []  # (capture time, sent time)
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sink:
         sink.bind(("127.0.0.1", 0))
@@ -136,23 +149,36 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
             persons.append(len(pf.persons))
 
         pipeline.on_frame.append(on_frame)
+        if with_web:
+            from panodock.harness.bench.web_viewer import BenchViewer
+
+            viewer = BenchViewer(pipeline)
         pipeline.start()
         try:
-            for _ in range(rounds):
+            for k in range(rounds):
                 gated.gate.clear()
                 gated.idle.wait(5.0)
                 calls, took, cpu = _raw_for(yolo, frames, raw_s)
                 raw_calls, raw_time, raw_cpu = raw_calls + calls, raw_time + took, raw_cpu + cpu
                 raw_rounds.append(calls / took)
                 gated.gate.set()
-                time.sleep(settle_s)
-                begin, cpu0 = time.monotonic(), time.process_time()
-                time.sleep(pipe_s)
-                windows.append((begin, time.monotonic()))
-                pipe_cpu += time.process_time() - cpu0
+                for web_on in ((False, True) if k % 2 == 0 else (True, False)) if viewer else (False,):
+                    if viewer is not None and web_on:
+                        viewer.on()
+                    elif viewer is not None:
+                        viewer.off()
+                    time.sleep(settle_s)
+                    begin, cpu0 = time.monotonic(), time.process_time()
+                    time.sleep(pipe_s)
+                    (web_windows if web_on else windows).append((begin, time.monotonic()))
+                    if not web_on:
+                        pipe_cpu += time.process_time() - cpu0
         finally:
             pipeline.stop()
+            if viewer is not None:
+                viewer.close()
             link.close()
+    web_fps, web_rounds = _rate_in(sent, web_windows)
     pipe_rounds: list[float] = []
     for begin, end in windows:
         inside = [(c, t) for c, t in sent if begin <= t < end]
@@ -165,7 +191,14 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     lat = np.array(latencies) * 1000.0
     per_cpu_raw = raw_calls / raw_cpu if raw_cpu else 0.0
     per_cpu_pipe = pipe_frames / pipe_cpu if pipe_cpu else 0.0
+    web = {} if viewer is None else {
+        "pipeline_fps_web": web_fps, "web_ratio": web_fps / pipeline_fps if pipeline_fps else 0.0,
+        "pipeline_fps_web_per_round": [round(r, 2) for r in web_rounds],
+        "web_viewer": {"pictures": viewer.pictures, "states": viewer.states, "picture_bytes": viewer.picture_bytes,
+                       "pictures_per_s": viewer.pictures / sum(e - b for b, e in web_windows) if web_windows else 0.0,
+                       "view_hz": 10.0, "lingered": viewer.lingered, "encoded": next(iter(viewer.server.feeds.values())).frames_encoded}}
     return {
+        **web,
         "pipeline_fps": pipeline_fps,
         "detector_fps": detector_fps,
         "ratio": pipeline_fps / detector_fps if detector_fps else 0.0,

@@ -23,6 +23,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true", help="print the result as JSON (the default)")
     p.add_argument("--quick", action="store_true", help="fewer repetitions (a smoke run)")
     p.add_argument("--seed", type=int, default=0, help="random seed for generated inputs")
+    p.add_argument("--web", action="store_true",
+                   help="pipeline: also measure with the operator page served and one viewer connected (same run)")
     p.set_defaults(func=run)
 
 
