@@ -15,7 +15,8 @@ windows (the pipeline's detector waits while the raw loop runs) so that a drifti
 hits both alike; ``ratio`` is their quotient; with ``--web`` every round adds a window with the
 operator page served and one viewer connected (:mod:`panodock.harness.bench.web_viewer`; the order
 of the two pipeline windows alternates between rounds): ``pipeline_fps_web`` and ``web_ratio``
-(``pipeline_fps_web / pipeline_fps``), with what the viewer got; latencies run from capture to the send call returning,
+(``pipeline_fps_web / pipeline_fps``), ``web_ratio_per_cpu_second`` (the same per second of the
+process's CPU time) and what the viewer got; latencies run from capture to the send call returning,
 for frames captured inside the pipeline windows. ``ratio_per_cpu_second`` compares frames per
 second of the process's CPU time instead, which a busy shared machine disturbs less (what the
 pipeline costs beyond the detector, per frame).
@@ -130,6 +131,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     windows: list[tuple[float, float]] = []
     web_windows: list[tuple[float, float]] = []
     viewer = None
+    web_cpu = 0.0
     sent: list[tuple[float, float]] = []  # (capture time, sent time)
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sink:
         sink.bind(("127.0.0.1", 0))
@@ -171,8 +173,12 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
                     begin, cpu0 = time.monotonic(), time.process_time()
                     time.sleep(pipe_s)
                     (web_windows if web_on else windows).append((begin, time.monotonic()))
-                    if not web_on:
+                    if web_on:
+                        web_cpu += time.process_time() - cpu0
+                    else:
                         pipe_cpu += time.process_time() - cpu0
+                if viewer is not None:
+                    viewer.off()  # the raw detector's window runs without the page
         finally:
             pipeline.stop()
             if viewer is not None:
@@ -193,6 +199,9 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     per_cpu_pipe = pipe_frames / pipe_cpu if pipe_cpu else 0.0
     web = {} if viewer is None else {
         "pipeline_fps_web": web_fps, "web_ratio": web_fps / pipeline_fps if pipeline_fps else 0.0,
+        # frames per second of the process's CPU time, with the page against without it
+        "web_ratio_per_cpu_second": (web_fps * sum(e - b for b, e in web_windows) / web_cpu) / per_cpu_pipe
+        if web_cpu and per_cpu_pipe else 0.0,
         "pipeline_fps_web_per_round": [round(r, 2) for r in web_rounds],
         "web_viewer": {"pictures": viewer.pictures, "states": viewer.states, "picture_bytes": viewer.picture_bytes,
                        "pictures_per_s": viewer.pictures / sum(e - b for b, e in web_windows) if web_windows else 0.0,

@@ -34,6 +34,7 @@ class BenchViewer:
 
     def on(self) -> None:
         """Hooks on and one viewer connected (returns once it is)."""
+        self.off()
         for name, hooks in self._hooks.items():
             getattr(self.pipeline, name).extend(hooks)
         self._stop = threading.Event()
