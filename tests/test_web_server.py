@@ -143,3 +143,32 @@ def test_a_websocket_from_another_origin_is_refused(served):
                 return exc.status
 
     assert _run(connect()) == 403
+
+
+def test_the_bench_viewer_puts_the_page_on_and_takes_it_off_the_pipeline():
+    import time
+    from types import SimpleNamespace as NS
+
+    import numpy as np
+
+    from panodock.harness.bench.web_viewer import BenchViewer
+
+    camera = NS(cx=80.0, cy=80.0, radius=70.0)
+    pipeline = NS(parts=NS(store=ParamStore(GROUND_PARAMS), processor=NS(camera=camera), broadcaster=None),
+                  settings=NS(pad_id=1, range_m=6.0), on_camera=[], on_status=[print], on_landing_state=[])
+    viewer = BenchViewer(pipeline)
+    try:
+        assert pipeline.on_camera == [] and pipeline.on_status == [print]  # off: only what was there
+        viewer.on()
+        assert len(pipeline.on_camera) == 1 and len(pipeline.on_status) == 2
+        processed = NS(seq=1, boxes=(), distances=(), tracks=(), persons=(), latency_s=0.01)
+        image = np.zeros((160, 160, 3), np.uint8)
+        end = time.monotonic() + 10
+        while viewer.pictures == 0 and time.monotonic() < end:
+            pipeline.on_camera[0](NS(image=image), processed)
+            time.sleep(0.05)
+        assert viewer.pictures >= 1 and viewer.states >= 1
+        viewer.off()
+        assert pipeline.on_camera == [] and pipeline.on_status == [print]
+    finally:
+        viewer.close()
