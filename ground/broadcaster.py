@@ -60,6 +60,7 @@ class PadBroadcaster:
         self._lock = threading.Lock()
         self._sizer = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
         self.frames_sent = 0
+        self.bytes_sent = 0  # persons messages on the wire (signature included), what the budget counts
         self.frames_skipped = 0
         self.saturated = False
 
@@ -118,6 +119,7 @@ class PadBroadcaster:
                 self.saturated = True
                 return False
             self._tokens -= cost
+            self.bytes_sent += cost
             self._frame_tokens -= 1.0
             self._seq = (self._seq + 1) & 0xFFFF
             self._sent_times.append(now)

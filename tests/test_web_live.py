@@ -24,7 +24,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def _start_ground(tmp_path: Path, *extra: str) -> tuple[subprocess.Popen, str, str]:
     """The unit with ``--web 127.0.0.1:0`` (any free port); (process, page URL, token) from its first lines."""
     proc = subprocess.Popen([sys.executable, "-m", "panodock", "ground", "--source", "synthetic:2", "--size", "320x320",
-                             "--fps", "10", "--link", "none", "--params", str(tmp_path / "ground.json"),
+                             "--fps", "10", "--params", str(tmp_path / "ground.json"),
                              "--web", "127.0.0.1:0", "--duration", "120", "--json", *extra],
                             cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     assert proc.stdout is not None
@@ -64,9 +64,9 @@ def _set_on_page(driver, name: str, value: str) -> str:
     return driver.find_element("id", f"result-{name}").text
 
 
-def test_live_page_shows_boxes_and_people_and_changes_a_parameter_only_with_the_token(tmp_path):
+def test_live_page_shows_boxes_and_people_and_changes_a_parameter_only_with_the_token(tmp_path, key_file):
     driver = chromium_or_skip()
-    proc, url, token = _start_ground(tmp_path)
+    proc, url, token = _start_ground(tmp_path, "--link", "udpout:127.0.0.1:9", "--key", str(key_file))
     params_file = tmp_path / "ground.json"
     try:
         driver.get(url + "#token=" + token)
@@ -78,6 +78,9 @@ def test_live_page_shows_boxes_and_people_and_changes_a_parameter_only_with_the_
         labels = driver.execute_script("return window.panodock.camera.boxes.map(b => b.distance)")
         assert all(d > 0 for d in labels)
         assert "changes allowed" in driver.find_element("id", "access").text
+        stats = wait_for(driver, "const t = document.getElementById('stats').textContent; "
+                         "return t.includes(' kB/s (') && t", what="the link budget's use")
+        assert "of 2.9 kB/s" in stats  # PDG_LINK_BUDGET's default
 
         answer = _set_on_page(driver, "PDG_CONF_THR", "0.55")
         assert answer == "set: PDG_CONF_THR = 0.55", answer

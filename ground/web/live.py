@@ -31,11 +31,19 @@ def attach(pipeline: Any, *, zones: Zones | None = None, title: str | None = Non
                                         latency_ms=int(processed.latency_s * 1000)))
         feed.on_camera(frame.image, processed, camera_of())
 
+    last = {"t": None, "bytes": 0}
+
     def on_status(health: Any) -> None:
         b = pipeline.parts.broadcaster
         now = pipeline.clock.now()
         rate = b.sent_rate_hz(now) if b is not None else pipeline._rate.rate(now)
-        feed.on_status(status_payload(pipeline.settings.pad_id, health, persons_rate_hz=rate))
+        payload = status_payload(pipeline.settings.pad_id, health, persons_rate_hz=rate)
+        if b is not None:  # the link budget's use since the last status (the pad's own view only)
+            if last["t"] is not None and now > last["t"]:
+                payload["link_bytes_per_s"] = round((b.bytes_sent - last["bytes"]) / (now - last["t"]), 1)
+            payload["link_budget_bytes_per_s"] = b.budget
+            last.update(t=now, bytes=b.bytes_sent)
+        feed.on_status(payload)
         feed.set_range(pipeline.settings.range_m)
 
     def on_landing_state(msg: Any) -> None:

@@ -197,6 +197,10 @@
     const f = s.feed, bits = [];
     if (st) bits.push("detector " + (st.detector_rate_hz || 0).toFixed(1) + " Hz", "sent " + (st.persons_rate_hz || 0).toFixed(0) + " Hz",
       "latency " + (st.latency_ms || 0) + " ms");
+    if (st && st.link_budget_bytes_per_s) {
+      const used = st.link_bytes_per_s || 0, budget = st.link_budget_bytes_per_s;
+      bits.push("link " + (used / 1000).toFixed(1) + " of " + (budget / 1000).toFixed(1) + " kB/s (" + Math.round(100 * used / budget) + " %)");
+    }
     bits.push("feed here " + f.rate_hz.toFixed(1) + " Hz");
     if (f.latency_ms != null) bits.push("frame latency " + f.latency_ms.toFixed(0) + " ms");
     bits.push(s.persons.length + " persons");
