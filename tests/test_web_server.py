@@ -172,3 +172,19 @@ def test_the_bench_viewer_puts_the_page_on_and_takes_it_off_the_pipeline():
         assert pipeline.on_camera == [] and pipeline.on_status == [print]
     finally:
         viewer.close()
+
+
+def _no_constant(name: str):
+    raise ValueError(f"{name} is not JSON")
+
+
+def test_a_nan_from_a_source_reaches_the_page_as_null(served):
+    server, _store, _path = served
+    server.feeds["1"].on_status({"health": "HEALTHY", "online": True, "faults": [], "latency_ms": float("nan")})
+
+    async def state() -> dict:
+        async with aiohttp.ClientSession() as s:
+            async with s.get(f"{server.url}api/pad/_/state") as r:
+                return json.loads(await r.text(), parse_constant=_no_constant)  # strict JSON, as a browser's
+
+    assert _run(state())["status"]["latency_ms"] is None

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import asyncio
 import json
+import math
 import threading
 from collections.abc import Mapping
 from concurrent.futures import ThreadPoolExecutor
@@ -169,7 +170,7 @@ class WebServer:
         feed = self._feed(request.match_info["key"])
         if feed is None:
             return web.json_response({"ok": False, "reason": "no such pad"}, status=404)
-        return web.json_response(feed.snapshot())
+        return web.json_response(feed.snapshot(), dumps=_dumps)
 
     async def _params(self, request):
         feed = self._feed(request.match_info["key"])
@@ -229,7 +230,7 @@ class WebServer:
         last = -1
         try:
             while not ws.closed:
-                await ws.send_str(json.dumps({"type": "state", **feed.snapshot()}))
+                await ws.send_str(_dumps({"type": "state", **feed.snapshot()}))
                 jpeg = feed.jpeg
                 if camera["on"] and jpeg is not None and jpeg.seq != last:
                     await ws.send_str(json.dumps({"type": "camera", "seq": jpeg.seq, "width": jpeg.width,
@@ -248,7 +249,7 @@ class WebServer:
             try:
                 while not ws.closed:
                     pads = [feed.summary() for feed in list(self.feeds.values())]
-                    await ws.send_str(json.dumps({"type": "fleet", "title": self.title, "pads": pads}))
+                    await ws.send_str(_dumps({"type": "fleet", "title": self.title, "pads": pads}))
                     await asyncio.sleep(0.5)
             except (ConnectionError, RuntimeError):
                 pass
@@ -278,6 +279,24 @@ class WebServer:
                     feed.note("camera", f"picture not encoded: {exc}")
                     continue
                 feed.put_jpeg(jpeg)
+
+
+def _dumps(obj: Any) -> str:
+    """JSON a browser can parse: a NaN or infinity that came in from a source is sent as null."""
+    try:
+        return json.dumps(obj, allow_nan=False)
+    except ValueError:
+        return json.dumps(_finite(obj), allow_nan=False)
+
+
+def _finite(obj: Any) -> Any:
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite(v) for v in obj]
+    return obj
 
 
 async def _answer_viewer(ws: web.WebSocketResponse, camera: dict[str, bool]) -> None:
