@@ -120,14 +120,16 @@ def test_replay_plays_states_reasons_vehicle_spot_and_recorded_frames(tmp_path):
     with RecordingWriter(tmp_path / "rec", "rec") as writer:
         for k in range(3):
             writer.add(np.full((64, 64, 3), 40 * k, np.uint8), t=0.2 * k)
-    feed = PadFeed("replay", title="replay")
-    player = ReplayPlayer(flight, feed, recording=tmp_path / "rec", speed=4.0).start()
+    player = ReplayPlayer(flight, recording=tmp_path / "rec", speed=4.0)
+    feed = PadFeed("replay", title="replay", clock=player.clock)
+    player.start(feed)
     assert _wait_until(lambda: not player._thread.is_alive(), timeout=20)
     snap = feed.snapshot()
     assert snap["landing"]["state"] == "LANDED" and snap["landing"]["spot"] == [-1.0, 0.0]
     assert [e["text"] for e in snap["timeline"] if e["kind"] == "state"][-1] == \
         "EMERGENCY_LANDING -> LANDED: disarmed on the ground"
     assert snap["camera"]["available"] and snap["status"]["health"] == "REPLAY"
+    assert [t for t, _ in snap["bands"]["state"]][:2] == pytest.approx([0.1, 0.3], abs=0.45)  # the flight's times
 
 
 def test_view_command_refuses_a_missing_log_and_a_remote_host(tmp_path):

@@ -195,8 +195,9 @@
     $("health").textContent = health; $("health").className = "badge health-" + health;
     $("mission-state").textContent = s.landing ? s.landing.state : "no landing state";
     const f = s.feed, bits = [];
-    if (st) bits.push("detector " + (st.detector_rate_hz || 0).toFixed(1) + " Hz", "sent " + (st.persons_rate_hz || 0).toFixed(0) + " Hz",
-      "latency " + (st.latency_ms || 0) + " ms");
+    if (st && st.detector_rate_hz != null) bits.push("detector " + st.detector_rate_hz.toFixed(1) + " Hz");
+    if (st && st.persons_rate_hz != null) bits.push("sent " + st.persons_rate_hz.toFixed(0) + " Hz");
+    if (st && st.latency_ms != null) bits.push("latency " + st.latency_ms + " ms");
     if (st && st.link_budget_bytes_per_s) {
       const used = st.link_bytes_per_s || 0, budget = st.link_budget_bytes_per_s;
       bits.push("link " + (used / 1000).toFixed(1) + " of " + (budget / 1000).toFixed(1) + " kB/s (" + Math.round(100 * used / budget) + " %)");
@@ -204,7 +205,8 @@
     bits.push("feed here " + f.rate_hz.toFixed(1) + " Hz");
     if (f.latency_ms != null) bits.push("frame latency " + f.latency_ms.toFixed(0) + " ms");
     bits.push(s.persons.length + " persons");
-    if (f.stale) bits.push("STALE");
+    if (f.age_s == null) bits.push("no persons messages");
+    else if (f.stale) bits.push("STALE (" + f.age_s.toFixed(1) + " s)");
     if (st && st.faults && st.faults.length) bits.push("faults: " + st.faults.join(", "));
     $("stats").textContent = bits.join(" · ");
     drawMap(s); mission(s); drawBands(s); events(s);

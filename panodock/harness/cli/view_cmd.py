@@ -60,15 +60,19 @@ def run(args: argparse.Namespace) -> int:
             from panodock.harness.view.replay import ReplayPlayer, load_flight
 
             flight = load_flight(args.log)
-            feed = PadFeed("replay", title=f"replay of {args.log.name}", zones=zones)
+            player = ReplayPlayer(flight, recording=args.recording, speed=args.speed, loop=args.loop)
+            feed = PadFeed("replay", title=f"replay of {args.log.name}", zones=zones, clock=player.clock)
             feeds[feed.key] = feed
-            source = ReplayPlayer(flight, feed, recording=args.recording, speed=args.speed, loop=args.loop)
+            source = player
             title = f"replay of {args.log.name}"
         server = WebServer(feeds, address, token=new_token(), fleet=args.mqtt is not None, title=title).start()
     except (ValueError, OSError) as exc:
         print(f"panodock view: error: {exc}", file=sys.stderr)
         return 2
-    source.start()
+    if args.mqtt is not None:
+        source.start()
+    else:
+        source.start(feeds["replay"])
     print(f"panodock view: {title} on {server.url}", flush=True)
     stop = threading.Event()
     signal.signal(signal.SIGINT, lambda *_: stop.set())

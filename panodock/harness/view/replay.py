@@ -7,7 +7,8 @@ time, state, reason, the vehicle's position relative to the pad where the line g
 nearest person. :class:`ReplayPlayer` plays them into a :class:`~ground.web.feed.PadFeed` as
 PANODOCK_LANDING_STATE payloads on the recorded time line (``speed`` times real time), with the
 vehicle moved linearly between the positions the log gives, and the frames of a recording folder
-(``frames.csv`` times, from the first frame) as the camera picture. The log has no person positions:
+(``frames.csv`` times, from the first frame) as the camera picture. The feed runs on the player's
+:meth:`ReplayPlayer.clock`, so the page's times are the flight's. The log has no person positions:
 the top view shows the vehicle, the spot, the zones and the reasons.
 """
 
@@ -124,12 +125,13 @@ def landing_payload(flight: Flight, t: float) -> tuple[dict[str, Any], KeyFrame]
 class ReplayPlayer:
     """Plays a :class:`Flight` (and a recording's frames) into a feed on its own thread."""
 
-    def __init__(self, flight: Flight, feed: PadFeed, *, recording: str | Path | None = None, speed: float = 1.0,
+    def __init__(self, flight: Flight, *, recording: str | Path | None = None, speed: float = 1.0,
                  loop: bool = False) -> None:
         if not 0.05 <= speed <= 100.0:
             raise ValueError(f"--speed {speed}: use 0.05 to 100")
         self.flight = flight
-        self.feed = feed
+        self.feed: PadFeed | None = None
+        self._pass_started = time.monotonic()
         self.speed = speed
         self.loop = loop
         self.recording = None
@@ -143,7 +145,13 @@ class ReplayPlayer:
         self._thread = threading.Thread(target=self._run, name="replay", daemon=True)
         self.passes = 0
 
-    def start(self) -> ReplayPlayer:
+    def clock(self) -> float:
+        """The flight's time now (seconds of the event log's ``t``): the feed's clock in a replay."""
+        return (time.monotonic() - self._pass_started) * self.speed
+
+    def start(self, feed: PadFeed) -> ReplayPlayer:
+        """Play into ``feed`` (made with ``clock=self.clock``, so its times are the flight's)."""
+        self.feed = feed
         self._thread.start()
         return self
 
@@ -161,7 +169,8 @@ class ReplayPlayer:
     def _play_once(self) -> None:
         import cv2
 
-        started = time.monotonic()
+        assert self.feed is not None
+        self._pass_started = time.monotonic()
         rec = self.recording
         frames = rec.frames if rec is not None else ()
         t0_frames = frames[0].t if frames else 0.0
@@ -169,7 +178,7 @@ class ReplayPlayer:
         shown_key, next_frame, shown_frame = None, 0, -1
         self.feed.on_status({"health": "REPLAY", "online": True, "faults": []})
         while not self._stop.is_set():
-            t = (time.monotonic() - started) * self.speed
+            t = self.clock()
             payload, key = landing_payload(self.flight, t)
             self.feed.on_landing_state(payload, reason=key.reason if key is not shown_key else None)
             shown_key = key
