@@ -152,6 +152,8 @@ def run(args: argparse.Namespace) -> int:
         if web is None:
             if gcs is not None:
                 gcs.stop()
+            if pipeline.parts.mqtt is not None:
+                pipeline.parts.mqtt.stop()
             if pipeline.parts.link is not None:
                 pipeline.parts.link.close()
             return 2

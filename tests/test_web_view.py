@@ -93,3 +93,19 @@ def test_the_overlay_labels_each_box_with_its_distance_and_nearest_track():
     assert [(b["track_id"], b["distance"], b["x1"], b["y2"]) for b in overlay["boxes"]] == [(9, 3.9, 5.0, 30.0),
                                                                                          (5, 2.1, 50.0, 65.0)]
     assert overlay["circle"] == [80.0, 80.0, 75.0] and overlay["latency_ms"] == 25.0
+
+
+def test_the_ground_cli_says_when_the_web_port_is_taken_and_stops(tmp_path, capsys):
+    import socket
+
+    from ground.cli import main
+
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        assert main(["--source", "synthetic", "--link", "none", "--params", str(tmp_path / "p.json"),
+                     "--web", f"127.0.0.1:{port}", "--max-frames", "1"]) == 2
+    err = capsys.readouterr().err
+    assert f"web page on 127.0.0.1:{port}" in err and "address already in use" in err
+    assert not (tmp_path / "p.json").exists()
