@@ -220,7 +220,11 @@ def _start_web(pipeline, address, args: argparse.Namespace, console):
         print(f"panodock ground: error: --web needs aiohttp ({exc}); pip install 'panodock[ground]'", file=sys.stderr)
         return None
     try:
-        web = serve(pipeline, address, zones=getattr(args, "web_zones", None))
+        from ground.web.access import token_from_key
+
+        key = pipeline.parts.link.signing.key if pipeline.parts.link and pipeline.parts.link.signing else None
+        web = serve(pipeline, address, zones=getattr(args, "web_zones", None),
+                    token=token_from_key(key) if key is not None else None)
     except OSError as exc:
         print(f"panodock ground: error: {exc}", file=sys.stderr)
         return None

@@ -68,6 +68,10 @@ def test_live_page_shows_boxes_and_people_and_changes_a_parameter_only_with_the_
     driver = chromium_or_skip()
     proc, url, token = _start_ground(tmp_path, "--link", "udpout:127.0.0.1:9", "--key", str(key_file))
     params_file = tmp_path / "ground.json"
+    from ground.web.access import token_from_key
+    from panodock.signing import load_key
+
+    assert token == token_from_key(load_key(key_file))  # a pad with a key: the same token at every start
     try:
         driver.get(url + "#token=" + token)
         boxes = wait_for(driver, "const c = window.panodock.camera; return c && c.boxes.length", what="live boxes")

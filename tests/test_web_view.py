@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from ground.web.access import WebAddress, change_refusal, parse_web_address, view_refusal
+from ground.web.access import WebAddress, change_refusal, new_token, parse_web_address, token_from_key, view_refusal
 from ground.web.view_model import DroneFix, PadView, Zones, camera_overlay
 
 
@@ -109,3 +109,10 @@ def test_the_ground_cli_says_when_the_web_port_is_taken_and_stops(tmp_path, caps
     err = capsys.readouterr().err
     assert f"web page on 127.0.0.1:{port}" in err and "address already in use" in err
     assert not (tmp_path / "p.json").exists()
+
+
+def test_a_keyed_pad_keeps_its_token_and_a_keyless_one_gets_a_new_one():
+    key = bytes(range(32))
+    assert token_from_key(key) == token_from_key(bytes(range(32))) != token_from_key(bytes(32))
+    assert key.hex() not in token_from_key(key) and len(token_from_key(key)) == 24
+    assert new_token() != new_token()

@@ -4,7 +4,9 @@
   (``--web-remote``): the picture of the people around a pad is not for every network by default.
 - Reading (the page, its websocket) needs no token. Every change (a parameter set) needs the token
   printed at start, sent as ``Authorization: Bearer TOKEN``: a header a page of another origin cannot
-  make a browser send, and no cookie that a browser would add by itself.
+  make a browser send, and no cookie that a browser would add by itself. A pad with a signing key
+  derives its token from the key (:func:`token_from_key`: the same after a restart); one without
+  makes a new one at every start.
 - A state-changing request whose ``Origin`` is not the page's own (scheme, host and port of the
   ``Host`` header) is refused, and so is one without ``Origin``; on a loopback bind the ``Host``
   must be a loopback name (no DNS rebinding). A websocket from another origin is refused too (a
@@ -13,6 +15,7 @@
 
 from __future__ import annotations
 
+import base64
 import hmac
 import ipaddress
 import secrets
@@ -70,6 +73,13 @@ def parse_web_address(text: str, *, allow_remote: bool = False) -> WebAddress:
 
 def new_token() -> str:
     return secrets.token_urlsafe(18)
+
+
+def token_from_key(key: bytes) -> str:
+    """The change token of a pad with a signing key: the same at every start while the key is, and
+    telling nothing about the key (an HMAC of a fixed label under it)."""
+    digest = hmac.new(key, b"panodock operator page token", "sha256").digest()
+    return base64.urlsafe_b64encode(digest[:18]).decode()
 
 
 def bearer(header: str | None) -> str | None:

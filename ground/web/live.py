@@ -57,7 +57,8 @@ def attach(pipeline: Any, *, zones: Zones | None = None, title: str | None = Non
 
 def serve(pipeline: Any, address: WebAddress, *, zones: Zones | None = None, token: str | None = None,
           view_hz: float = 10.0) -> WebServer:
-    """Attach a feed to ``pipeline`` and start the page on ``address`` (OSError when it cannot bind)."""
+    """Attach a feed to ``pipeline`` and start the page on ``address`` (OSError when it cannot bind);
+    ``token`` None: a new random one."""
     feed = attach(pipeline, zones=zones)
     return WebServer({feed.key: feed}, address, token=token or new_token(), view_hz=view_hz,
                      title=f"PanoDock pad {feed.key}").start()
