@@ -99,6 +99,10 @@
       g.beginPath(); g.arc(cx, cy, r * k, 0, 2 * Math.PI); g.stroke(); g.setLineDash([]);
       g.fillStyle = colour; g.fillText(label + " " + r.toFixed(1) + " m", cx + r * k * 0.71 + 3, cy - r * k * 0.71 - 3);
     };
+    if (!z.r_scan) {
+      g.fillStyle = "#8a99a8";
+      g.fillText("r_s, r_l, r_d not known here (panodock ground [--air-params FILE] draws them)", 8, H - 8);
+    }
     ring(z.range, "#4b5a6a", [2, 4], "range");
     ring(z.r_scan, "#f0b429", [6, 4], "r_s");
     ring(z.r_search, "#4ea1ff", [], "r_l");
