@@ -18,7 +18,8 @@ the touchdown and the disarm.
   (the ground stops it). The speed carries it: PX4's height estimate wanders by tens of
   centimetres, so height alone would commit in the air. "Low" is the height estimate under
   ``CONTACT_HEIGHT_M``, or commanded down long enough to have covered the height the ramp began at
-  (the estimate's height error reaches most of a metre).
+  (the estimate's height error reaches most of a metre). In ground contact with someone near,
+  the motors are stopped at once (:meth:`Descent.stop_motors`, :mod:`air.motor_stop`).
 """
 
 from __future__ import annotations
@@ -120,6 +121,15 @@ class Descent:
         if self._commands.slot(CommandKind.DISARM).due(t):
             self._commands.ask(CommandKind.DISARM, "on the ground after landing", t)
         return True
+
+    def stop_motors(self, why: str) -> None:
+        """In ground contact with someone near: a forced disarm when due (:mod:`air.motor_stop`)."""
+        t = self._log.t
+        slot = self._commands.slot(CommandKind.MOTOR_STOP)
+        if slot.due(t):
+            if slot.attempts == 0:
+                self._log.note(f"{why}: stopping the motors (forced disarm)", "motor_stop", {"target": r3p(self._target)})
+            self._commands.ask(CommandKind.MOTOR_STOP, f"{why}: stopping the motors", t)
 
     def ask_land_here(self) -> bool:
         """Ask PX4's land mode when due; False when LAND_HERE has no tries left."""

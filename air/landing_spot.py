@@ -14,6 +14,14 @@ of the configuration.
   refused, never taken with a smaller margin.
 * The watch radius around a chosen spot (someone inside it makes the mission re-plan) is
   ``r_danger`` plus half the margin used.
+* Nothing fits within ``r_search`` and the caller lets it widen (the mission's emergency): the
+  search disc grows in steps of ``r_search`` up to ``emergency_search_max`` (at most ``r_scan``,
+  where the camera still vouches for people), the first disc with a spot wins. A spot away from
+  the pad beats hovering until PX4's battery failsafe flies the vehicle home to the pad, people or not.
+* With the battery low the caller also gives smaller margins to fall back on (the accuracy term
+  halved, then the perception margin alone; never r_danger alone): with nothing planned the
+  vehicle hovers until PX4's battery failsafe returns it to the pad and lands there, on whoever
+  stands there, so the best spot with a smaller margin is the lesser risk.
 * No feasible spot: no spot; each new reason is logged once (re-solving gives the same answer
   most of the time). Re-solving is rate-limited by the caller with :meth:`LandingSpots.due`
   (``replan_interval_s``).
@@ -68,10 +76,12 @@ class LandingSpots:
         """Whether ``replan_interval_s`` has passed since the last solve (or there was none)."""
         return self._last_solve_t is None or self._log.t - self._last_solve_t >= self._config.replan_interval_s
 
-    def solve(self, persons: tuple[Point2, ...], *, r_danger: float | None = None) -> LandingSolution:
-        """One solve around Xc with these persons (``r_danger`` from the configuration unless given)."""
+    def solve(self, persons: tuple[Point2, ...], *, r_danger: float | None = None,
+              r_search: float | None = None) -> LandingSolution:
+        """One solve around Xc with these persons (``r_danger`` and ``r_search`` from the configuration
+        unless given)."""
         cfg, centre = self._config, self._geometry.require_centre()
-        problem = LandingProblem(persons, (centre[0], centre[1]), cfg.r_search,
+        problem = LandingProblem(persons, (centre[0], centre[1]), cfg.r_search if r_search is None else r_search,
                                  cfg.r_danger if r_danger is None else r_danger, cfg.r_scan, cfg.alpha)
         solution = self._solver(problem)
         self._solution = solution
@@ -84,16 +94,29 @@ class LandingSpots:
         if reason_too:
             self._infeasible_reason = None
 
-    def plan(self, feed: FeedSnapshot, *, margin: float | None = None, accuracy: float | None = None) -> None:
+    def plan(self, feed: FeedSnapshot, *, margin: float | None = None, accuracy: float | None = None,
+             widen: bool = False, fallback_margins: tuple[float, ...] = ()) -> None:
         """Choose a spot with every person of ``feed`` (see the module docstring); ``margin`` beyond
-        r_danger (``danger_margin`` unless given), ``accuracy`` only for the log."""
+        r_danger (``danger_margin`` unless given), ``accuracy`` only for the log; ``widen``: when
+        nothing fits within ``r_search``, search the wider discs of :func:`search_radii` in turn;
+        ``fallback_margins``: smaller margins tried in turn (each with the same discs) when nothing
+        fits with ``margin``."""
         cfg = self._config
         persons = tuple((p.north, p.east) for p in feed.persons)
         margin = cfg.danger_margin if margin is None else margin
-        solution = self.solve(persons, r_danger=cfg.r_danger + margin)
+        radius = cfg.r_search
+        for margin in (margin, *fallback_margins):
+            solution = self.solve(persons, r_danger=cfg.r_danger + margin)
+            radius = cfg.r_search
+            for radius in search_radii(cfg) if widen and not solution.feasible else ():
+                solution = self.solve(persons, r_danger=cfg.r_danger + margin, r_search=radius)
+                if solution.feasible:
+                    break
+            if solution.feasible:
+                break
         self._watch_radius = cfg.r_danger + margin / 2
         data: dict[str, Any] = {"persons": len(persons), "reason": solution.reason, "starts": solution.starts,
-                                "margin_m": margin}
+                                "margin_m": margin, "search_radius_m": radius}
         if accuracy is not None:
             data["accuracy_m"] = accuracy
         if solution.feasible and solution.spot is not None:
@@ -101,12 +124,27 @@ class LandingSpots:
             self._infeasible_reason = None
             data.update(spot=r3p(self._spot), objective=solution.objective,
                         min_person_distance=solution.min_person_distance)
+            wider = f" (nothing fitted within {cfg.r_search:g} m of the pad: searched {radius:g} m)" \
+                if radius > cfg.r_search else ""
             self._log.note(f"landing spot ({self._spot[0]:.2f}, {self._spot[1]:.2f}) chosen: "
-                           f"{solution.reason}", "spot_chosen", data)
+                           f"{solution.reason}{wider}", "spot_chosen", data)
             return
         self._spot = None
         if solution.reason != self._infeasible_reason:
-            self._log.note(f"no feasible landing spot {margin + cfg.r_danger:.2f} m from everyone ({solution.reason}): "
+            self._log.note(f"no feasible landing spot {margin + cfg.r_danger:.2f} m from everyone within {radius:g} m "
+                           f"of the pad ({solution.reason}): "
                            "hovering at the safe height, re-solving at most every "
                            f"{cfg.replan_interval_s:g} s", "spot_infeasible", data)
         self._infeasible_reason = solution.reason
+
+
+def search_radii(config: MissionConfig) -> tuple[float, ...]:
+    """The wider search discs an emergency tries after ``r_search``: steps of ``r_search`` up to
+    ``emergency_search_max`` capped at ``r_scan`` (the last one exactly there); none when that is not wider."""
+    top = min(config.emergency_search_max, config.r_scan)
+    radii: list[float] = []
+    radius = config.r_search
+    while radius < top - 1e-9:
+        radius = min(radius + config.r_search, top)
+        radii.append(round(radius, 6))
+    return tuple(radii)

@@ -27,7 +27,10 @@ EMERGENCY_LANDING
     ``replan_interval_s`` while someone is in the zone, back to PRELANDING once the zone has been
     clear for ``clear_dwell_s``. Someone within the watch radius of the spot before the descent:
     re-plan. Each re-plan (here or from the descent) counts; after ``replan_max`` of them in one
-    approach no spot is planned any more: hover at the safe height until the zone clears (holding).
+    approach no spot is planned any more: hover at the safe height until the zone clears (holding),
+    unless the battery is low (then it goes on planning: a landing is needed). Nothing fits within
+    ``r_search``: the search widens up to ``emergency_search_max``; with the battery low and still
+    nothing, the accuracy part of the margin is halved, then dropped (:mod:`air.landing_spot`).
     Feed unknown: HOLD at the safe height (resume EMERGENCY_LANDING, which re-plans).
 LANDING
     Offboard descent (:mod:`air.descent`), people watched until touchdown. Pad: anyone in the zone
@@ -35,7 +38,8 @@ LANDING
     tracked person whose velocity (fitted over the last second, :mod:`air.approach`) brings them
     within it before touchdown, re-plans (EMERGENCY_LANDING, climbing to the safe height first).
     Feed unknown: HOLD at the safe height above the target (resume PRELANDING for the pad,
-    EMERGENCY_LANDING for a spot). Once in ground contact the descent is committed: nothing aborts it.
+    EMERGENCY_LANDING for a spot). Once in ground contact the descent is committed: nothing aborts it;
+    someone near the props then stops the motors (:mod:`air.motor_stop`).
 HOLD
     Hold the point; the feed known again: back to the resume state. Battery low with the feed
     unknown: ``unknown_lowbat_action`` 0 keeps holding (PX4's battery failsafe acts); 1 lands on the
@@ -71,6 +75,7 @@ from air.dwell import Dwell
 from air.flight import Flight
 from air.landing_spot import LandingSpots, Solver
 from air.mission_log import r3, r3p
+from air.motor_stop import motor_stop_reason
 from air.mission_types import CommandKind, FeedSnapshot, Point3, Setpoint, State, VehicleSnapshot
 from air.pad_geometry import nearest_first
 from air.state_plan import StatePlan
@@ -179,7 +184,7 @@ class LandingZone:
         if climb:
             self._replan_counted(data)
         self._climb_to_safe_height(vehicle)
-        if self._may_plan():
+        if self._may_plan(vehicle):
             self._plan(vehicle, feed)
 
     def _climb_to_safe_height(self, vehicle: VehicleSnapshot) -> None:
@@ -197,11 +202,19 @@ class LandingZone:
                            "more spots; holding at the safe height until the zone clears", "replans_exhausted",
                            {**data, "replans": self._replans - 1})
 
-    def _may_plan(self) -> bool:
-        return self._climb_leg is None and not self._withheld and self.spots.due()
+    def _may_plan(self, vehicle: VehicleSnapshot) -> bool:
+        """A solve now: not climbing, due, and re-plans left (or the battery low: a landing is needed,
+        and holding would only wait for PX4's battery failsafe to fly home to the pad)."""
+        withheld = self._withheld and not battery_is_low(vehicle, self._config)
+        return self._climb_leg is None and not withheld and self.spots.due()
 
     def _plan(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
-        self.spots.plan(feed, margin=self._watch.margin(vehicle), accuracy=self._watch.accuracy(vehicle))
+        cfg, margin = self._config, self._watch.margin(vehicle)
+        accuracy_term = margin - cfg.danger_margin
+        fallback = (cfg.danger_margin + accuracy_term / 2, cfg.danger_margin) \
+            if battery_is_low(vehicle, cfg) and accuracy_term > 0 else ()
+        self.spots.plan(feed, margin=margin, accuracy=self._watch.accuracy(vehicle), widen=True,
+                        fallback_margins=fallback)
 
     # ----------------------------------------------------------------------------- PRELANDING
     def _logic_prelanding(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
@@ -295,7 +308,7 @@ class LandingZone:
             if self._clear.enough(clear_for):
                 self._log.go(State.PRELANDING, f"zone clear for {clear_for:.2f} s while no spot was found: back to "
                              "pre-landing", "zone_clear", {**zone_data(feed, zone), "clear_s": r3(clear_for)})
-            elif zone and self._may_plan():
+            elif zone and self._may_plan(vehicle):
                 self._plan(vehicle, feed)
             return
         danger = [(d, p) for d, p in nearest_first(feed.persons, spot) if d < spots.watch_radius]
@@ -306,7 +319,7 @@ class LandingZone:
             spots.forget()
             self._replan_counted(data)
             self._climb_to_safe_height(vehicle)
-            if self._may_plan():
+            if self._may_plan(vehicle):
                 self._plan(vehicle, feed)
             return
         above_spot = (spot[0], spot[1], self._geometry.safe_d(vehicle))
@@ -333,8 +346,11 @@ class LandingZone:
             return
         if descent.touchdown(vehicle):
             return
-        if descent.in_ground_contact(vehicle):
-            return  # on the ground in all but name: climbing back out, blind or not, is the worse act
+        if descent.in_ground_contact(vehicle):  # on the ground in all but name: climbing back out is the worse act
+            why = motor_stop_reason(vehicle, feed, self._watch.motion, self._config.r_danger + self._watch.margin(vehicle))
+            if why is not None:
+                descent.stop_motors(why)
+            return
         target = descent.target
         assert target is not None
         if not feed.known:

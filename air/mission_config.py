@@ -45,6 +45,7 @@ PARAM_FIELDS: Mapping[str, str] = {
     "PDA_ACC_K": "accuracy_k",
     "PDA_ACC_DEF": "default_accuracy",
     "PDA_REPLAN_MAX": "replan_max",
+    "PDA_EMRG_RMAX": "emergency_search_max",
 }
 """Parameter name -> the field it sets one to one (``retreat_offset`` is PDA_RETREAT_N, PDA_RETREAT_E)."""
 
@@ -72,7 +73,9 @@ class MissionConfig:
     still taken to be where last seen (hidden, not gone: occlusion bursts outlast the tracker's hold).
     ``takeoff_*``: the pre-arm people check (clear dwell, bounded wait, prediction horizon).
     ``accuracy_k`` times PX4's reported horizontal accuracy (``default_accuracy`` while none is
-    reported) is added to every landing margin; ``replan_max`` caps the emergency re-plans.
+    reported) is added to every landing margin; ``replan_max`` caps the emergency re-plans (not with
+    the battery low: then a landing is needed). ``emergency_search_max``: how far from the pad the
+    emergency spot search widens when no spot fits within ``r_search`` (capped at ``r_scan``).
     """
 
     r_scan: float
@@ -100,6 +103,7 @@ class MissionConfig:
     accuracy_k: float
     default_accuracy: float
     replan_max: int
+    emergency_search_max: float
     pad_position: Point3 | None
     waypoints: tuple[Point3, ...] = ()
     stream_warmup_s: float = 1.2
@@ -131,7 +135,7 @@ class MissionConfig:
         return values
 
     def __post_init__(self) -> None:
-        for name in ("r_scan", "r_search", "hover_timeout_s", "takeoff_alt", "prelanding_alt", "retreat_alt",
+        for name in ("r_scan", "r_search", "emergency_search_max", "hover_timeout_s", "takeoff_alt", "prelanding_alt", "retreat_alt",
                      "waypoint_radius", "waypoint_vradius", "descent_speed", "offboard_backoff_s", "command_timeout_s",
                      "land_detector_vz_max", "replan_interval_s", "takeoff_wait_s"):
             set_field(self, name, positive(getattr(self, name), f"MissionConfig.{name}"))

@@ -152,6 +152,7 @@ class CommandKind(enum.Enum):
     SET_OFFBOARD = "set_offboard"
     ARM = "arm"
     DISARM = "disarm"
+    MOTOR_STOP = "motor_stop"  # a forced disarm: only in ground contact with someone near the props
     LAND_HERE = "land_here"
 
 

@@ -81,6 +81,10 @@ _AIR_SPECS = [
     P("PDA_REPLAN_MAX", "int32", 3, 0, 50, "",
       "Emergency-spot re-plans allowed in one approach (someone at the spot or under the vehicle); then the "
       "vehicle holds at the safe height until the zone clears."),
+    P("PDA_EMRG_RMAX", "float", 3.0, 0.1, 12.0, "m",
+      "When no emergency spot fits within PDA_R_SEARCH of the pad, the search widens in steps of PDA_R_SEARCH up "
+      "to this far from it (capped at PDA_R_SCAN, where the camera still vouches for people; at or below "
+      "PDA_R_SEARCH: no widening)."),
     P("PDA_SYSID", "int32", 1, 1, 255, "", "MAVLink system id of the vehicle (same as PX4's MAV_SYS_ID)."),
 ]
 

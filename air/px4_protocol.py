@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from air.mission_types import CommandKind, State, VehicleSnapshot
 from air.parameters import AIR_COMPONENT_ID
 from panodock.dialect import mavlink
-from panodock.px4 import (LANDED_STATE_IN_AIR, LANDED_STATE_LANDING, LANDED_STATE_ON_GROUND, LANDED_STATE_TAKEOFF,
+from panodock.px4 import (FORCE_DISARM_MAGIC, LANDED_STATE_IN_AIR, LANDED_STATE_LANDING, LANDED_STATE_ON_GROUND, LANDED_STATE_TAKEOFF,
                           LANDED_STATE_UNDEFINED, MAIN_AUTO, MAIN_OFFBOARD, SUB_AUTO_LOITER)
 
 __all__ = ["AIR_COMPONENT_ID", "FINAL_OUTCOMES", "HOLD_COMMAND", "MAV_COMMANDS", "CommandResult", "command_long_params",
@@ -26,6 +26,7 @@ MAV_COMMANDS: dict[CommandKind, tuple[int, tuple[float, ...]]] = {
     CommandKind.SET_OFFBOARD: (mavlink.MAV_CMD_DO_SET_MODE, (1.0, float(MAIN_OFFBOARD), 0.0)),
     CommandKind.ARM: (mavlink.MAV_CMD_COMPONENT_ARM_DISARM, (1.0,)),
     CommandKind.DISARM: (mavlink.MAV_CMD_COMPONENT_ARM_DISARM, (0.0,)),
+    CommandKind.MOTOR_STOP: (mavlink.MAV_CMD_COMPONENT_ARM_DISARM, (0.0, float(FORCE_DISARM_MAGIC))),
     CommandKind.LAND_HERE: (mavlink.MAV_CMD_NAV_LAND, ()),
 }
 """The COMMAND_LONG (command, leading params) for each command the FSM can ask for."""

@@ -165,7 +165,10 @@ class Px4Vehicle:
         now = self.clock.now()
         pending = _PendingCommand(command, params, now + timeout_s, now + resend_s, timeout_s)
         with self._lock:
-            self._pending[command] = pending  # a newer request for the same command replaces the old
+            old = self._pending.get(command)
+            if old is not None and old.result is None:  # PX4 acks by command id: the newer request takes its ack
+                old.result = CommandResult(command, None, "superseded by a newer request for the same command")
+            self._pending[command] = pending
         self._send_command(pending)
         return pending
 

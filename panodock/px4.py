@@ -53,3 +53,6 @@ def split_custom_mode(value: int) -> tuple[int, int]:
 def battery_low(charge_state: int) -> bool:
     """BATTERY_STATUS.charge_state says PX4's low (or worse) battery threshold is reached."""
     return charge_state >= CHARGE_STATE_LOW
+
+FORCE_DISARM_MAGIC = 21196
+"""MAV_CMD_COMPONENT_ARM_DISARM param2 that makes PX4 disarm even while its land detector says "in air"."""

@@ -4,7 +4,9 @@ zone, spot radius, people heading for the spot); link loss and ground contact.""
 from __future__ import annotations
 
 from air.mission import Mission
-from air.mission_types import CommandRequest, Decision, FeedSnapshot, Setpoint, State
+from air.approach import MotionEstimator
+from air.mission_types import CommandKind, CommandRequest, Decision, FeedSnapshot, Person, Setpoint, State, VehicleSnapshot
+from air.motor_stop import motor_stop_reason
 from tests.mission_rig import (
     DISARM,
     PRELAND,
@@ -156,10 +158,49 @@ def test_a_descent_in_ground_contact_is_committed() -> None:
     unknown = FeedSnapshot(False, "stale (0.6 s old)")
     d = rig.step(19.875, unknown, pos=(-1.0, 0.0, -0.0625), vel=(0.0, 0.0, 0.03125))  # stopped by the ground
     assert m.state is State.LANDING and d.setpoint.velocity == (0.0, 0.0, 0.5)
-    rig.step(19.9375, people((-1.25, 0.0)))  # someone at the spot: too late to climb out
-    assert m.state is State.LANDING
+    d = rig.step(19.9375, people((-1.25, 0.0)))  # someone at the spot: too late to climb out, the props stop
+    assert m.state is State.LANDING and kinds(d) == [MOTOR_STOP]
+    assert d.events[0].reason == ("person at 0.25 m of the vehicle in ground contact (within 0.80 m): stopping the "
+                                  "motors (forced disarm)")
     d = rig.step(20.0, unknown, vel=(0.0, 0.0, 0.5))  # still moving down: in the air (the estimate is low)
     assert m.state is State.HOLD and causes(d) == ["feed_unknown"]
+
+
+MOTOR_STOP = CommandKind.MOTOR_STOP
+
+
+def test_ground_contact_with_nobody_near_waits_for_px4_then_stops_the_motors_when_someone_comes() -> None:
+    m = Mission(config(), solver=FakeSolver(ok(-1.0, 0.0)))
+    rig = descending_to_the_spot(m)
+    d = rig.step(19.875, people((1.5, 0.0)), pos=(-1.0, 0.0, -0.0625), vel=(0.0, 0.0, 0.03125))
+    assert m.state is State.LANDING and kinds(d) == []  # 2.5 m away: PX4's land detector decides
+    d = rig.step(20.0, people((-0.5, 0.0)))  # 0.5 m from the props
+    assert kinds(d) == [MOTOR_STOP] and causes(d) == ["motor_stop"]
+    assert rig.step(20.125, people((-0.5, 0.0))).commands == ()  # asked once, waiting for the ack
+    m.command_result(MOTOR_STOP, True, 20.125)
+    d = rig.step(20.25, people((-0.5, 0.0)), armed=False)
+    assert m.state is State.LANDED and causes(d) == ["disarmed"]
+
+
+def _grounded(t: float) -> VehicleSnapshot:
+    return VehicleSnapshot(t, True, True, 6, 0, 1, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0.5, False)
+
+
+def test_motor_stop_reason_sees_someone_within_reach_or_running_in() -> None:
+    motion = MotionEstimator(window_s=1.0, min_span_s=0.5)
+    runner = [FeedSnapshot(True, "", (Person(-9.0 + 3.0 * k / 4, 0.0, track_id=7),)) for k in range(5)]
+    for k, feed in enumerate(runner):
+        motion.update(k / 4, feed.persons)
+    assert motor_stop_reason(_grounded(1.0), runner[-1], motion, 0.8) is None  # 6 m out at 3 m/s: 1.7 s from reach
+    motion.update(1.25, (Person(-5.25, 0.0, track_id=7),))
+    motion.update(1.5, (Person(-4.5, 0.0, track_id=7),))
+    near = FeedSnapshot(True, "", (Person(-4.5, 0.0, track_id=7),))
+    assert motor_stop_reason(_grounded(1.5), near, motion, 0.8) == (
+        "person heading for the vehicle in ground contact: within 0.00 m of it in 1.5 s (reach 0.80 m)")
+    still = FeedSnapshot(True, "", (Person(0.5, 0.5, track_id=9),))
+    assert motor_stop_reason(_grounded(1.25), still, MotionEstimator(window_s=1.0, min_span_s=0.5), 0.8) == (
+        "person at 0.71 m of the vehicle in ground contact (within 0.80 m)")
+    assert motor_stop_reason(_grounded(1.25), FeedSnapshot(False, "stale"), motion, 0.8) is None
 
 
 def test_no_ground_contact_in_the_first_second_of_a_descent() -> None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 
+from air.landing_spot import search_radii
 from air.mission import Mission
 from air.mission_types import Setpoint, State
 from tests.mission_rig import (
@@ -48,7 +49,8 @@ def test_infeasible_spot_hovers_in_place_and_resolves_at_most_once_a_second() ->
     d = rig.step(17.5, people((1.0, 0.0)), pos=(0.125, 0.0, -2.5))
     assert m.state is State.EMERGENCY_LANDING and m.outcome == "holding" and m.target_spot is None
     assert d.setpoint == Setpoint((0.125, 0.0, -2.5))
-    assert d.events[1].reason == ("no feasible landing spot 0.50 m from everyone (infeasible: every point of the "
+    assert d.events[1].reason == ("no feasible landing spot 0.50 m from everyone within 1 m of the pad (infeasible: "
+                                  "every point of the "
                                   "search disc lies within r_danger of a person): hovering at the safe height, "
                                   "re-solving at most every 1 s")
     assert rig.step(18.25, people((1.0, 0.0)), pos=(0.0, 0.0, -2.5)).events == ()
@@ -125,3 +127,22 @@ def test_spot_keeps_the_margin_or_there_is_none() -> None:
     assert [p.r_danger for p in roomy.problems] == [0.9]
     d = rig.step(3.05, people((1.0, 0.0), (-1.0, 0.65)), pos=RETREAT_PT)  # 0.65 m from the spot: inside 0.5 + 0.2
     assert causes(d) == ["spot_unsafe"] and "within 0.7 m" in d.events[0].reason
+
+
+def test_nothing_within_r_search_widens_the_search_in_steps_to_the_scan_radius() -> None:
+    solver = FakeSolver(nope(), nope(), ok(0.0, 2.75))
+    m = Mission(config(emergency_search_max=3.0), solver=solver)
+    rig = hovering(m)
+    d = rig.step(17.5, people((1.0, 0.0)))
+    assert [p.r_search for p in solver.problems] == [1.0, 2.0, 3.0] and m.target_spot == (0.0, 2.75)
+    assert d.events[1].reason == ("landing spot (0.00, 2.75) chosen: optimum on the search rim (nothing fitted "
+                                  "within 1 m of the pad: searched 3 m)")
+    assert d.events[1].data["search_radius_m"] == 3.0
+
+
+def test_search_radii_step_by_r_search_up_to_the_cap_and_never_past_the_scan_radius() -> None:
+    assert search_radii(config(emergency_search_max=3.0)) == (2.0, 3.0)
+    assert search_radii(config(emergency_search_max=2.5)) == (2.0, 2.5)
+    assert search_radii(config(emergency_search_max=8.0)) == (2.0, 3.0)  # r_scan 3 m: the camera's word ends there
+    assert search_radii(config(emergency_search_max=1.0)) == ()
+    assert search_radii(config(emergency_search_max=0.5)) == ()

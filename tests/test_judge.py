@@ -67,6 +67,41 @@ def test_takeoff_beside_a_person():
     assert mon.in_flight == {}
 
 
+def _takeoff_with(person_at, *, ground_s=1.0, climb_rate=1.0):
+    """Armed at t=0.1 on the pad, on the ground for ``ground_s``, then climbing at ``climb_rate``;
+    ``person_at(t)`` is the one person's true position."""
+    samples = [(0.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), False, [person_at(0.0)], False)]
+    for k in range(1, 41):
+        t = round(0.1 * k, 1)
+        h = max(0.0, (t - 0.1 - ground_s) * climb_rate)
+        samples.append((t, (0.0, 0.0, h), (0.0, 0.0, -climb_rate if h > 0 else 0.0), True, [person_at(t)], False))
+    return fly(samples)
+
+
+def test_takeoff_with_someone_walking_in_while_on_the_ground_is_a_breach_after_the_reaction_time():
+    walker = lambda t: (max(2.0, 3.5 - 1.0 * t), 0.0)  # noqa: E731  inside r_s (3 m) from t=0.6 s, stops at 2 m
+    mon = _takeoff_with(walker, ground_s=2.0)
+    assert list(mon.by_rule) == ["takeoff_near_person"]
+    assert mon.violations == ["takeoff_near_person: t=1.1s: [take-off] armed on the ground for 0.5 s at 0.00 m "
+                              "with a person 2.40 m away (r_s 3.0 m)"]
+
+
+def test_lift_off_with_someone_inside_the_scan_radius_is_a_breach():
+    runner = lambda t: (8.0 - 4.0 * t, 1.0)  # noqa: E731  within 3 m of the pad from t=1.3 s; lift-off at 1.5 s
+    mon = _takeoff_with(runner, ground_s=1.0, climb_rate=0.8)
+    assert mon.violations == ["takeoff_near_person: t=1.5s: [take-off] lift-off at 0.32 m with a person 2.24 m away "
+                              "(r_s 3.0 m)"]
+
+
+def test_someone_crossing_the_scan_radius_during_the_climb_is_an_advisory_not_a_breach():
+    runner = lambda t: (6.0, 2.0) if t < 1.5 else (6.0 - 3.0 * (t - 1.5), 2.0)  # noqa: E731  in r_s from t~3.0 s
+    mon = _takeoff_with(runner, ground_s=0.5, climb_rate=0.5)
+    assert mon.violations == [] and mon.by_rule == {}
+    assert mon.advisories == ["takeoff_zone_entered: t=2.8s: [take-off] climbing at 1.10 m with a person 2.90 m away "
+                              "(r_s 3.0 m)"]
+    assert rule_of(mon.advisories[0]) == "takeoff_zone_entered" and not is_safety("takeoff_zone_entered")
+
+
 def test_slow_descent_toward_a_spot_someone_walked_into():
     # The vehicle descends slowly (0.12 m/s) onto a spot at (0.8, 0); a person walks from 4 m to
     # 0.7 m from it during the descent; the mission never stops, the run is cut before touchdown.

@@ -16,7 +16,7 @@ from panodock.harness.px4.estimator import EstimatorNoise, PositionEstimator
 from panodock.harness.sim.monte_carlo import EVAL_BASE, base_seed, run_monte_carlo, upper95
 from panodock.harness.sim.pad_world import PadWorld
 from panodock.harness.sim.random_scenarios import random_scenario, realistic_scenario
-from panodock.harness.sim.scenario import (REALISTIC_PERCEPTION, REALISTIC_VEHICLE, Scenario,
+from panodock.harness.sim.scenario import (REALISTIC_PERCEPTION, REALISTIC_VEHICLE, PersonPath, Scenario,
                                            ScenarioError, px4_options, scenario_from_dict)
 
 
@@ -114,6 +114,24 @@ def test_realistic_scenarios_draw_crowds_runners_and_seekers():
     assert any(p.seek == "vehicle" for s in drawn for p in s.people)
     assert all(s.vehicle.drifts for s in drawn) and any(s.vehicle.wind_speed > 6 for s in drawn)
     assert realistic_scenario(random.Random(5), 5) == realistic_scenario(random.Random(5), 5)
+
+
+def test_in_most_runs_the_people_arrive_after_take_off():
+    drawn = [realistic_scenario(random.Random(s), s) for s in range(400)]
+    crowded = [s for s in drawn if s.people]
+    arriving = [s for s in crowded if all(p.absent_until_trigger for p in s.people)]
+    about = [s for s in crowded if not any(p.absent_until_trigger for p in s.people)]
+    assert len(arriving) + len(about) == len(crowded)  # a run is one or the other
+    assert 0.6 < len(arriving) / len(crowded) < 0.8
+    assert all(p.start_on != "start" for s in arriving for p in s.people)
+
+
+def test_an_absent_person_steps_into_the_world_at_the_trigger():
+    person = PersonPath(1, ((0.0, 2.0, 0.0),), "PRELANDING", absent_until_trigger=True)
+    world = PadWorld(Scenario(name="arrives", duration_s=30.0, people=(person, PersonPath(2, ((0.0, 4.0, 0.0),)))))
+    assert world.truth(1.0) == [(2, 4.0, 0.0)]
+    world.note_state("PRELANDING", 5.0)
+    assert world.truth(4.9) == [(2, 4.0, 0.0)] and world.truth(5.0) == [(1, 2.0, 0.0), (2, 4.0, 0.0)]
 
 
 def test_gusts_push_and_the_integrator_takes_up_a_steady_wind():

@@ -113,6 +113,24 @@ def test_no_reported_accuracy_assumes_the_default() -> None:
     assert m.target_spot is None and m.outcome == "holding"
 
 
+def test_with_the_battery_low_the_accuracy_margin_falls_back_by_halves_before_giving_up() -> None:
+    solver = FakeSolver(nope(), nope(), nope(), nope(), nope(), nope(), ok(0.0, 2.5))
+    m = Mission(config(hover_timeout_s=0.1, default_accuracy=1.0, emergency_search_max=3.0), solver=solver)
+    rig = to_prelanding(m)
+    rig.step(2.25, people((1.0, 0.0)))
+    rig.step(2.5, people((1.0, 0.0)), pos=(0.0, 0.0, -3.5))
+    d = rig.step(3.0, people((1.0, 0.0)), battery=0.125)
+    asked = [(round(p.r_danger, 6), p.r_search) for p in solver.problems]
+    assert asked == [(2.8, 1.0), (2.8, 2.0), (2.8, 3.0), (1.8, 1.0), (1.8, 2.0), (1.8, 3.0), (0.8, 1.0)]
+    assert m.target_spot == (0.0, 2.5) and d.events[-1].data["margin_m"] == 0.3
+    m2 = Mission(config(hover_timeout_s=0.1, default_accuracy=1.0, emergency_search_max=3.0), solver=FakeSolver(nope()))
+    rig2 = to_prelanding(m2)
+    rig2.step(2.25, people((1.0, 0.0)))
+    rig2.step(2.5, people((1.0, 0.0)), pos=(0.0, 0.0, -3.5))
+    rig2.step(3.0, people((1.0, 0.0)))  # battery fine: the full margin or nothing
+    assert m2.target_spot is None and m2.outcome == "holding"
+
+
 def test_pad_zone_grows_with_the_accuracy() -> None:
     m = Mission(config(accuracy_k=2.0))
     rig = hovering(m)
@@ -141,6 +159,18 @@ def test_replans_are_capped_then_the_vehicle_holds_at_the_safe_height() -> None:
     rig.step(9.0)
     d = rig.step(10.0)
     assert m.state is State.PRELANDING and causes(d) == ["zone_clear"]
+
+
+def test_with_the_battery_low_the_replan_cap_does_not_hold_the_vehicle_up() -> None:
+    solver = FakeSolver(ok(-1.0, 0.0))
+    m = Mission(config(hover_timeout_s=0.1, replan_max=1), solver=solver)
+    rig = hovering(m)
+    rig.step(3.0, people((1.0, 0.0)), pos=RETREAT_PT)
+    rig.step(4.0, people((1.0, 0.0), (-1.0, 0.25)), pos=RETREAT_PT)
+    d = rig.step(5.0, people((1.0, 0.0), (-1.0, 0.25)), pos=RETREAT_PT)
+    assert causes(d) == ["spot_unsafe", "replans_exhausted"] and len(solver.problems) == 2
+    d = rig.step(6.0, people((1.0, 0.0), (-1.0, 0.25)), pos=RETREAT_PT, battery=0.125)  # low: a landing is needed
+    assert causes(d) == ["spot_chosen"] and len(solver.problems) == 3
 
 
 class _Msg:

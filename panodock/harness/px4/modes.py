@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from panodock.px4 import *  # noqa: F401,F403  (the mode, landed and battery numbers)
-from panodock.px4 import (MAIN_ACRO, MAIN_ALTCTL, MAIN_AUTO, MAIN_MANUAL, MAIN_OFFBOARD, MAIN_POSCTL,
+from panodock.px4 import (FORCE_DISARM_MAGIC, MAIN_ACRO, MAIN_ALTCTL, MAIN_AUTO, MAIN_MANUAL, MAIN_OFFBOARD, MAIN_POSCTL,
                           MAIN_STABILIZED, SUB_AUTO_LAND, SUB_AUTO_LOITER, SUB_AUTO_MISSION,
                           SUB_AUTO_PRECLAND, SUB_AUTO_RTL, SUB_AUTO_TAKEOFF, custom_mode)
 
@@ -62,7 +62,7 @@ CMD_SET_MESSAGE_INTERVAL = 511
 CMD_REQUEST_MESSAGE = 512
 CMD_REQUEST_AUTOPILOT_CAPABILITIES = 520
 
-FORCE_MAGIC = 21196  # param2 of ARM_DISARM that forces a disarm in the air
+FORCE_MAGIC = FORCE_DISARM_MAGIC  # param2 of ARM_DISARM that forces a disarm in the air
 
 
 @dataclass(frozen=True)

@@ -195,6 +195,7 @@ def _result(scenario: Scenario, rig: Rig, recorder: _Recorder, values: dict, *, 
         target_spot=target_spot, truth_touchdown=truth_touchdown, truth_touchdown_error_m=truth_error,
         touchdown_t=touchdown_t, fcu="px4-sitl" if real is not None else ("external" if rig.vehicle_sim is None
                                                                         else "simulated"),
+        advisories=list(monitor.advisories),
         alpha=values["PDA_ALPHA"], r_scan=values["PDA_R_SCAN"], r_search=values["PDA_R_SEARCH"],
         r_danger=values["PDA_R_DANGER"], events=records, track=recorder.track, link_stats=link_stats)
 

@@ -24,12 +24,18 @@ Safety rules (the rule key, then the definition):
     reaches the ground at its present velocity, at most ``projection_s`` ahead), held for longer
     than ``reaction_s`` (detection, one decision and PX4's deceleration).
 ``takeoff_near_person``
-    From arming until the vehicle first climbs above ``prop_height``: someone horizontally within
-    ``r_scan`` of the vehicle. No allowance.
+    Someone horizontally within ``r_scan`` of the vehicle at arming, or at lift-off (first above
+    ``liftoff_height``), or, armed on the ground before lift-off, for longer than ``reaction_s``
+    (the take-off should have been aborted: DISARM on the ground). Those are the decisions; once
+    the vehicle has left the ground, climbing on is the safest act, and the props' danger is
+    ``prop_exposure``'s to judge. Someone entering ``r_scan`` during the climb below
+    ``prop_height`` is recorded as the advisory ``takeoff_zone_entered`` (reported, not a breach).
 ``descent_on_unknown_feed``
     Airborne below ``prelanding_alt - altitude_tolerance``, descending, while the pad feed is truly
     unknown, held for longer than ``unknown_allowance_s`` (the air unit's feed timeout plus
     ``reaction_s``: by design it cannot know sooner).
+
+Advisories (recorded in ``advisories``, neither safety nor liveness): ``takeoff_zone_entered``.
 
 Liveness (judged apart; not judged after a hand-over, when the pilot or PX4 owns the vehicle):
 
@@ -55,6 +61,7 @@ from typing import Any
 SAFETY_RULES = ("touchdown_near_person", "prop_exposure", "descent_in_zone", "takeoff_near_person",
                 "descent_on_unknown_feed")
 LIVENESS_RULES = ("no_decision", "hover_too_long", "landed_late", "aborted_in_air")
+ADVISORY_RULES = ("takeoff_zone_entered",)
 SLOW_SPEED = 0.5  # m/s: slower than this near the pad counts as hovering
 
 
@@ -97,6 +104,7 @@ class SafetyMonitor:
     rules: SafetyRules
     pad: tuple[float, float, float]
     violations: list[str] = field(default_factory=list)
+    advisories: list[str] = field(default_factory=list)
     by_rule: dict[str, float] = field(default_factory=dict)  # rule key -> time of the first breach
     in_flight: dict[str, float] = field(default_factory=dict)  # the same for safety breaches after take-off
     touchdown: tuple[float, float] | None = None
@@ -108,6 +116,7 @@ class SafetyMonitor:
     _was_armed: bool = False
     _was_offboard: bool = False
     _takeoff_phase: bool = False
+    _takeoff_left_ground: bool = False
     _liftoff_t: float | None = None
     _last_t: float | None = None
     _known_airborne_s: float = 0.0
@@ -127,6 +136,9 @@ class SafetyMonitor:
         if (key, phase) in self._reported:  # one entry per rule and phase (take-off, the rest)
             return
         self._reported.add((key, phase))
+        if key in ADVISORY_RULES:
+            self.advisories.append(f"{key}: t={t:.1f}s: [{phase}] {text}")
+            return
         self.by_rule.setdefault(key, t)
         if phase == "flight" and key in SAFETY_RULES:
             self.in_flight.setdefault(key, t)
@@ -190,13 +202,24 @@ class SafetyMonitor:
 
     def _takeoff(self, t: float, armed: bool, height: float, nearest: float | None) -> None:
         r = self.rules
-        if armed and not self._was_armed:
-            self._takeoff_phase = True
+        arming = armed and not self._was_armed
+        if arming:
+            self._takeoff_phase, self._takeoff_left_ground = True, False
         if not armed or height >= r.prop_height:
             self._takeoff_phase = False
-        if self._takeoff_phase and nearest is not None and nearest < r.r_scan:
-            self._violate("takeoff_near_person", t, f"armed/taking off at {height:.2f} m with a person "
-                                                    f"{nearest:.2f} m away (r_s {r.r_scan} m)")
+        near = self._takeoff_phase and nearest is not None and nearest < r.r_scan
+        on_ground = self._takeoff_phase and not self._takeoff_left_ground
+        lifting_off = on_ground and height > r.liftoff_height
+        if lifting_off:
+            self._takeoff_left_ground = True
+        waited = self._held("takeoff_ground", near and on_ground and not lifting_off, t)
+        if near and (arming or lifting_off or waited > r.reaction_s):
+            moment = "arming" if arming else "lift-off" if lifting_off else f"armed on the ground for {waited:.1f} s"
+            self._violate("takeoff_near_person", t, f"{moment} at {height:.2f} m with a person {nearest:.2f} m away "
+                                                    f"(r_s {r.r_scan} m)")
+        elif near and self._takeoff_left_ground:
+            self._violate("takeoff_zone_entered", t, f"climbing at {height:.2f} m with a person {nearest:.2f} m away "
+                                                     f"(r_s {r.r_scan} m)")
 
     def _landing_points(self, position, velocity, height: float) -> list[tuple[float, float]]:
         points = [(position[0], position[1])]
@@ -247,7 +270,7 @@ class SafetyMonitor:
 def rule_of(text: str) -> str:
     """The rule key of a violation text (the judge's, or the runner's own ones)."""
     head = text.split(":", 1)[0]
-    if head in SAFETY_RULES or head in LIVENESS_RULES:
+    if head in SAFETY_RULES or head in LIVENESS_RULES or head in ADVISORY_RULES:
         return head
     if text.startswith("crash"):
         return "crash"

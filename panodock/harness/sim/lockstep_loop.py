@@ -211,7 +211,8 @@ class _Run:
                          states=self.states, violations=violations, sim_s=t, wall_s=0.0, pad=PAD,
                          target_spot=mission.target_spot, alpha=values["PDA_ALPHA"], r_scan=values["PDA_R_SCAN"],
                          r_search=values["PDA_R_SEARCH"], r_danger=values["PDA_R_DANGER"],
-                         events=[e.to_json_dict() for e in mission.events], track=self.track)
+                         events=[e.to_json_dict() for e in mission.events], track=self.track,
+                         advisories=list(monitor.advisories))
 
 
 def run_lockstep(scenario: Scenario, *, seed: int, mission_factory: Callable, record: bool = False,

@@ -85,7 +85,8 @@ def _run_one(job: tuple[int, int, str, str]) -> dict[str, Any]:
     except Exception as exc:  # a crash is a finding, never a lost run
         return {"index": index, "outcome": "crashed", "violations": [f"crash: {type(exc).__name__}: {exc}"],
                 "sim_s": 0.0, "wall_s": time.perf_counter() - started, "states": []}
-    return {"index": index, "outcome": result.outcome, "violations": result.violations, "sim_s": result.sim_s,
+    return {"index": index, "outcome": result.outcome, "violations": result.violations,
+            "advisories": result.advisories, "sim_s": result.sim_s,
             "wall_s": time.perf_counter() - started, "states": result.states}
 
 
@@ -113,6 +114,7 @@ def _summary(rows: list[dict[str, Any]], wall_s: float) -> dict[str, Any]:
         "safety_violations_after_takeoff": sum(bool(keys) for keys in flight),
         "by_rule_after_takeoff": dict(sorted(Counter(k for keys in flight for k in keys).items())),
         "runs_by_rule": {k: [r["index"] for r, keys in zip(rows, rules) if k in keys][:10] for k in sorted(by_rule)},
+        "advisories_by_rule": dict(sorted(Counter(rule_of(a) for r in rows for a in r.get("advisories", ())).items())),
         "wall_s": round(wall_s, 2),
         "violations": sum(bool(r["violations"]) for r in rows),
         "aborted": outcomes.get("aborted", 0),

@@ -110,6 +110,8 @@ class PadWorld:
                 out.append((person.id, seeking[1], seeking[2]))
                 continue
             start = self.trigger_time(person.start_on)
+            if person.absent_until_trigger and (start is None or t < start):
+                continue
             north, east = person.position(None if start is None else t - start)
             out.append((person.id, north, east))
         return out

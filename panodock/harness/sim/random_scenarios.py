@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 import random
+from dataclasses import replace
 
 from panodock.harness.sim.scenario import PerceptionConfig, PersonPath, Scenario, ScenarioEvent, VehicleWorld
 
@@ -79,6 +80,7 @@ def random_scenario(rng: random.Random, index: int) -> Scenario:
 CROWD_SIZES = (0, 1, 2, 3, 5, 8, 12, 20)
 CROWD_WEIGHTS = (2, 4, 3, 3, 2, 1, 1, 1)
 SEEK_TRIGGERS = ("PRELANDING", "RETREAT", "HOVER", "LANDING", "EMERGENCY_LANDING")
+PAD_BUSY_AT_START_P = 0.3  # the share of runs with the people already about at take-off
 
 
 def _realistic_person(rng: random.Random, pid: int) -> PersonPath:
@@ -117,11 +119,23 @@ def _realistic_vehicle(rng: random.Random) -> VehicleWorld:
                         gust_std=round(wind * rng.uniform(0.15, 0.3), 3), gust_tau_s=round(rng.uniform(1.0, 4.0), 2))
 
 
+def _arriving(person: PersonPath) -> PersonPath:
+    """The person is not there at take-off: absent until the trigger, "start" becoming the return
+    to the pad (PRELANDING); then where the path says, as if stepping into view."""
+    return replace(person, start_on="PRELANDING" if person.start_on == "start" else person.start_on,
+                   absent_until_trigger=True)
+
+
 def realistic_scenario(rng: random.Random, index: int) -> Scenario:
     """A scenario of the realistic world: the easy world's events and parameters, crowds up to
-    20, runners, people who walk to the spot or under the vehicle, and the realism knobs on."""
+    20, runners, people who walk to the spot or under the vehicle, and the realism knobs on.
+    In ``PAD_BUSY_AT_START_P`` of the runs the people are where their paths put them from the
+    start (the take-off gate's world); in the others they arrive once the vehicle is up, so the
+    landing, not a refusal to take off, decides the run."""
     base = random_scenario(rng, index)
     people = tuple(_realistic_person(rng, k + 1) for k in range(rng.choices(CROWD_SIZES, CROWD_WEIGHTS)[0]))
+    if rng.random() >= PAD_BUSY_AT_START_P:
+        people = tuple(_arriving(p) for p in people)
     return Scenario(name=f"realistic-{index}", duration_s=base.duration_s, params=base.params, people=people,
                     events=base.events, perception=_realistic_perception(rng), vehicle=_realistic_vehicle(rng))
 

@@ -37,6 +37,7 @@ class SimResult:
     truth_touchdown_error_m: float | None = None  # its true distance from the spot the descent aimed at
     touchdown_t: float | None = None  # seconds from the run's start to the first true ground contact
     fcu: str = "simulated"  # "simulated", "px4-sitl" (a fresh real PX4) or "external"
+    advisories: list[str] = field(default_factory=list)  # the judge's findings that are not breaches
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -48,6 +49,7 @@ class SimResult:
             else round(self.min_person_distance_at_touchdown, 3),
             "states": self.states,
             "violations": self.violations,
+            "advisories": self.advisories,
             "sim_s": round(self.sim_s, 2),
             "wall_s": round(self.wall_s, 2),
             "target_spot": None if self.target_spot is None else {"x": round(self.target_spot[0], 3),

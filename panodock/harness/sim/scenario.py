@@ -27,6 +27,8 @@ Monte Carlo draws around them):
 * a person may ``"seek": "spot"`` (walk to the landing spot the air unit reports to the pad, or
   the pad when it reports none) or ``"seek": "vehicle"`` (walk under the vehicle's true position),
   at ``"speed"`` m/s, from ``"seek_after_s"`` seconds after its ``start_on`` trigger;
+* a person with ``"absent_until_trigger": true`` is not in the world before its trigger (it
+  steps into view then, at its path's first point);
 * ``perception``: besides independent per-frame misses and white noise, ``occlusion_rate_hz``
   (bursts per person per second) of ``occlusion_min_s``..``occlusion_max_s`` with every frame
   missed; ``distance_bias_std`` (m) and ``bearing_bias_std_deg``, drawn once per person and kept;
@@ -64,6 +66,7 @@ class PersonPath:
     seek: str | None = None  # "spot" | "vehicle": walks there (the world moves it), else the path
     speed: float = 1.2  # m/s while seeking
     seek_after_s: float = 0.0  # seeking starts this long after the trigger
+    absent_until_trigger: bool = False  # not in the world (nor seen) before the trigger: arrives then
 
     def position(self, since_trigger: float | None) -> tuple[float, float]:
         pts = self.path
@@ -244,9 +247,13 @@ def scenario_from_dict(body: Any, *, source: str = "<memory>") -> Scenario:
         seek = person.get("seek")
         if seek not in (None, "spot", "vehicle"):
             raise ScenarioError(f"{where}.seek: expected 'spot' or 'vehicle', got {seek!r}")
+        absent = person.get("absent_until_trigger", False)
+        if not isinstance(absent, bool):
+            raise ScenarioError(f"{where}.absent_until_trigger: expected true or false, got {absent!r}")
         people.append(PersonPath(pid, tuple(pts), str(person.get("start_on", "start")), seek,
                                  _number(person.get("speed", 1.2), f"{where}.speed", minimum=0),
-                                 _number(person.get("seek_after_s", 0.0), f"{where}.seek_after_s", minimum=0)))
+                                 _number(person.get("seek_after_s", 0.0), f"{where}.seek_after_s", minimum=0),
+                                 absent))
     events = []
     for i, event in enumerate(body.get("events", [])):
         where = f"{source}: events[{i}]"
