@@ -15,7 +15,7 @@ from panodock.harness.px4.dynamics import (ControlGains, MotionLimits, MotionSet
 from panodock.harness.px4.estimator import EstimatorNoise, PositionEstimator
 from panodock.harness.sim.monte_carlo import EVAL_BASE, base_seed, run_monte_carlo, upper95
 from panodock.harness.sim.pad_world import PadWorld
-from panodock.harness.sim.random_scenarios import random_scenario, realistic_scenario
+from panodock.harness.sim.random_scenarios import persistent_scenario, random_scenario, realistic_scenario
 from panodock.harness.sim.scenario import (REALISTIC_PERCEPTION, REALISTIC_VEHICLE, PersonPath, Scenario,
                                            ScenarioError, px4_options, scenario_from_dict)
 
@@ -132,6 +132,21 @@ def test_an_absent_person_steps_into_the_world_at_the_trigger():
     assert world.truth(1.0) == [(2, 4.0, 0.0)]
     world.note_state("PRELANDING", 5.0)
     assert world.truth(4.9) == [(2, 4.0, 0.0)] and world.truth(5.0) == [(1, 2.0, 0.0), (2, 4.0, 0.0)]
+
+
+def test_a_seeker_gives_up_after_its_time_and_stands_there():
+    seeker = PersonPath(1, ((0.0, 4.0, 0.0),), "start", "vehicle", 1.0, 0.0, seek_for_s=2.0)
+    world = PadWorld(Scenario(name="follows", duration_s=30.0, people=(seeker,)))
+    world.note_state("start", 0.0)
+    for k in range(41):  # the vehicle hovers at (0, 0) for 4 s; 10 Hz
+        world.note_vehicle(k / 10, (0.0, 0.0, -2.5), None)
+    assert world.truth(4.0) == [(1, pytest.approx(2.1), 0.0)]  # walked 1.9 m (steps up to t=1.9 s), then stopped
+    realistic = [realistic_scenario(random.Random(s), s) for s in range(60)]
+    seekers = [p for s in realistic for p in s.people if p.seek]
+    assert seekers and all(5.0 <= p.seek_for_s <= 60.0 for p in seekers)
+    persistent = [persistent_scenario(random.Random(s), s) for s in range(60)]
+    assert all(p.seek_for_s == math.inf for s in persistent for p in s.people)
+    assert [len(s.people) for s in persistent] == [len(s.people) for s in realistic]
 
 
 def test_gusts_push_and_the_integrator_takes_up_a_steady_wind():

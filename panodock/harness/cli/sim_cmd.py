@@ -58,10 +58,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--algorithm", choices=("ours", "paper", "both"), default="both",
                    help="with --monte-carlo: which mission algorithm(s) to run")
     p.add_argument("--workers", type=bounded(int, 0, None, "--workers"), default=0, help="with --monte-carlo: processes (0 = all cores)")
-    p.add_argument("--world", choices=("easy", "realistic"), default="easy",
+    p.add_argument("--world", choices=("easy", "realistic", "persistent"), default="easy",
                    help="with --monte-carlo: the original scenario distribution (easy, the same scenarios for "
                         "the same seeds) or the realistic world (estimate drift, wind, occlusion, per-person bias, "
-                        "id churn, persistent phantoms, runners, people at the spot, crowds up to 20)")
+                        "id churn, persistent phantoms, runners, people at the spot, crowds up to 20; people who "
+                        "follow the spot or the vehicle give up after 5-60 s) or 'persistent' (the realistic world "
+                        "with followers who never give up: a stress world)")
     p.add_argument("--seeds", choices=("dev", "eval"), default="dev",
                    help="with --monte-carlo: development seeds (for fixing) or the held-out evaluation seeds "
                         "(base seed 1,000,000 + SEED; only for the final evaluation of a change)")

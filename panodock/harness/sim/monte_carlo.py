@@ -114,6 +114,7 @@ def _summary(rows: list[dict[str, Any]], wall_s: float) -> dict[str, Any]:
         "safety_violations_after_takeoff": sum(bool(keys) for keys in flight),
         "by_rule_after_takeoff": dict(sorted(Counter(k for keys in flight for k in keys).items())),
         "runs_by_rule": {k: [r["index"] for r, keys in zip(rows, rules) if k in keys][:10] for k in sorted(by_rule)},
+        "safety_runs": [r["index"] for r in unsafe],
         "advisories_by_rule": dict(sorted(Counter(rule_of(a) for r in rows for a in r.get("advisories", ())).items())),
         "wall_s": round(wall_s, 2),
         "violations": sum(bool(r["violations"]) for r in rows),

@@ -93,6 +93,8 @@ class PadWorld:
             if last is None:
                 self._seekers[person.id] = (t, *person.position(t - start))
                 continue
+            if t >= start + person.seek_after_s + person.seek_for_s:
+                continue  # given up: stands where it is
             t0, n, e = last
             goal = targets[person.seek]
             gap = math.hypot(goal[0] - n, goal[1] - e)

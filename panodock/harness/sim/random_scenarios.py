@@ -81,6 +81,7 @@ CROWD_SIZES = (0, 1, 2, 3, 5, 8, 12, 20)
 CROWD_WEIGHTS = (2, 4, 3, 3, 2, 1, 1, 1)
 SEEK_TRIGGERS = ("PRELANDING", "RETREAT", "HOVER", "LANDING", "EMERGENCY_LANDING")
 PAD_BUSY_AT_START_P = 0.3  # the share of runs with the people already about at take-off
+SEEK_FOR_S = (5.0, 60.0)  # how long a seeker of the realistic world keeps following
 
 
 def _realistic_person(rng: random.Random, pid: int) -> PersonPath:
@@ -98,6 +99,11 @@ def _realistic_person(rng: random.Random, pid: int) -> PersonPath:
     start = _point(rng, 2.0, 7.0)
     return PersonPath(pid, ((0.0, *start),), rng.choice(SEEK_TRIGGERS), "spot" if kind == "seeks_spot" else "vehicle",
                       round(rng.uniform(0.6, 1.6), 2), round(rng.uniform(0.0, 6.0), 2))
+
+
+def _persistence(person: PersonPath, rng: random.Random) -> PersonPath:
+    """A seeker of the realistic world follows for ``SEEK_FOR_S`` (drawn), then gives up."""
+    return replace(person, seek_for_s=round(rng.uniform(*SEEK_FOR_S), 1)) if person.seek else person
 
 
 def _realistic_perception(rng: random.Random) -> PerceptionConfig:
@@ -126,18 +132,27 @@ def _arriving(person: PersonPath) -> PersonPath:
                    absent_until_trigger=True)
 
 
-def realistic_scenario(rng: random.Random, index: int) -> Scenario:
+def realistic_scenario(rng: random.Random, index: int, *, persistent_seekers: bool = False) -> Scenario:
     """A scenario of the realistic world: the easy world's events and parameters, crowds up to
     20, runners, people who walk to the spot or under the vehicle, and the realism knobs on.
     In ``PAD_BUSY_AT_START_P`` of the runs the people are where their paths put them from the
     start (the take-off gate's world); in the others they arrive once the vehicle is up, so the
-    landing, not a refusal to take off, decides the run."""
+    landing, not a refusal to take off, decides the run. A seeker follows the spot or the vehicle
+    for 5-60 s, then gives up (``persistent_seekers``: never, the ``persistent`` world: someone who
+    stays under the vehicle until its battery is spent leaves no safe landing to any algorithm)."""
     base = random_scenario(rng, index)
     people = tuple(_realistic_person(rng, k + 1) for k in range(rng.choices(CROWD_SIZES, CROWD_WEIGHTS)[0]))
     if rng.random() >= PAD_BUSY_AT_START_P:
         people = tuple(_arriving(p) for p in people)
+    if persistent_seekers is False:
+        people = tuple(_persistence(p, rng) for p in people)
     return Scenario(name=f"realistic-{index}", duration_s=base.duration_s, params=base.params, people=people,
                     events=base.events, perception=_realistic_perception(rng), vehicle=_realistic_vehicle(rng))
 
 
-WORLDS = {"easy": random_scenario, "realistic": realistic_scenario}
+def persistent_scenario(rng: random.Random, index: int) -> Scenario:
+    """The realistic world with seekers who never give up (a stress world, reported apart)."""
+    return realistic_scenario(rng, index, persistent_seekers=True)
+
+
+WORLDS = {"easy": random_scenario, "realistic": realistic_scenario, "persistent": persistent_scenario}

@@ -27,6 +27,8 @@ Monte Carlo draws around them):
 * a person may ``"seek": "spot"`` (walk to the landing spot the air unit reports to the pad, or
   the pad when it reports none) or ``"seek": "vehicle"`` (walk under the vehicle's true position),
   at ``"speed"`` m/s, from ``"seek_after_s"`` seconds after its ``start_on`` trigger;
+* a seeker with ``"seek_for_s"`` gives up that long after it began seeking and stands where it
+  is (default: never gives up);
 * a person with ``"absent_until_trigger": true`` is not in the world before its trigger (it
   steps into view then, at its path's first point);
 * ``perception``: besides independent per-frame misses and white noise, ``occlusion_rate_hz``
@@ -67,6 +69,7 @@ class PersonPath:
     speed: float = 1.2  # m/s while seeking
     seek_after_s: float = 0.0  # seeking starts this long after the trigger
     absent_until_trigger: bool = False  # not in the world (nor seen) before the trigger: arrives then
+    seek_for_s: float = math.inf  # a seeker gives up after this long and stands where it is
 
     def position(self, since_trigger: float | None) -> tuple[float, float]:
         pts = self.path
@@ -253,7 +256,8 @@ def scenario_from_dict(body: Any, *, source: str = "<memory>") -> Scenario:
         people.append(PersonPath(pid, tuple(pts), str(person.get("start_on", "start")), seek,
                                  _number(person.get("speed", 1.2), f"{where}.speed", minimum=0),
                                  _number(person.get("seek_after_s", 0.0), f"{where}.seek_after_s", minimum=0),
-                                 absent))
+                                 absent, _number(person["seek_for_s"], f"{where}.seek_for_s", minimum=0)
+                                 if "seek_for_s" in person else math.inf))
     events = []
     for i, event in enumerate(body.get("events", [])):
         where = f"{source}: events[{i}]"
