@@ -25,6 +25,7 @@ Decisions
   the ground, cause ``takeoff_refused``). Armed but not yet off the ground (PX4's landed state),
   someone entering or heading into the zone, or a low battery, aborts the take-off: DISARM with
   the setpoint on the ground, then ABORTED (``takeoff_aborted``); lifted off first, it climbs on.
+  A low battery before arming: ABORTED on the ground (``takeoff_battery_low``), never armed.
   The take-off climbs straight up from where the vehicle stood on the pad when it armed.
 * "Airborne at start": landed_state 2, 3 or 4, or armed while not reported on the ground (a
   restarted air unit). In OFFBOARD, or in AUTO.LOITER (PX4's Hold: the offboard-loss failsafe
@@ -57,17 +58,8 @@ from air.descent import Descent
 from air.mission_commands import CommandBook
 from air.mission_config import MissionConfig
 from air.mission_log import MissionLog, r3p
-from air.mission_types import (
-    TERMINAL_STATES,
-    CommandKind,
-    Decision,
-    FeedSnapshot,
-    Point2,
-    Point3,
-    Setpoint,
-    State,
-    VehicleSnapshot,
-)
+from air.mission_types import (TERMINAL_STATES, CommandKind, Decision, FeedSnapshot, Point2, Point3, Setpoint, State,
+                               VehicleSnapshot)
 from air.pad_geometry import PadGeometry
 from air.state_plan import Aim, Logic, StatePlan
 from air.takeoff_gate import GO, ON_GROUND_M, REFUSE, TakeoffGate
@@ -252,6 +244,10 @@ class Flight:
                             f"{offboard.last_detail}): not flying", "offboard_refused", {"attempts": offboard.attempts})
             elif t - self._stream_since >= cfg.stream_warmup_s and offboard.due(t):
                 self.commands.ask(CommandKind.SET_OFFBOARD, f"setpoints streamed for {t - self._stream_since:.2f} s", t)
+            return
+        if not vehicle.armed and self._battery_cuts_transit and battery_is_low(vehicle, cfg):
+            self.log.go(State.ABORTED, f"battery low ({battery_text(vehicle)}) on the ground: not taking off",
+                        "takeoff_battery_low", {"battery_remaining": vehicle.battery_remaining})
             return
         if not vehicle.armed:
             verdict = self._gate.check(vehicle, feed, self.geometry.require_centre())

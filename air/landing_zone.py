@@ -36,7 +36,8 @@ LANDING
     Offboard descent (:mod:`air.descent`), people watched until touchdown. Pad: anyone in the zone
     aborts (RETREAT, climbing first). Emergency spot: anyone within the watch radius of it, or a
     tracked person whose velocity (fitted over the last second, :mod:`air.approach`) brings them
-    within it before touchdown, re-plans (EMERGENCY_LANDING, climbing to the safe height first).
+    within it before touchdown (walking: ``APPROACH_MIN_SPEED`` or faster), re-plans
+    (EMERGENCY_LANDING, climbing to the safe height first).
     Feed unknown: HOLD at the safe height above the target (resume PRELANDING for the pad,
     EMERGENCY_LANDING for a spot). Once in ground contact the descent is committed: nothing aborts it;
     someone near the props then stops the motors (:mod:`air.motor_stop`).
@@ -80,6 +81,8 @@ from air.mission_types import CommandKind, FeedSnapshot, Point3, Setpoint, State
 from air.pad_geometry import nearest_first
 from air.state_plan import StatePlan
 from air.zone_watch import ZoneWatch, zone_data
+
+APPROACH_MIN_SPEED = 0.4  # m/s: slower fitted velocities (a second of noisy bearings) make no walker
 
 
 
@@ -382,11 +385,11 @@ class LandingZone:
         to_touchdown_s = max(0.0, self._geometry.require_centre()[2] - vehicle.position[2]) / self._config.landing_speed
         for person in feed.persons:
             velocity = self._watch.motion.velocity(person.track_id)
-            if velocity is None:
-                continue
+            speed = 0.0 if velocity is None else (velocity[0] ** 2 + velocity[1] ** 2) ** 0.5
+            if velocity is None or speed < APPROACH_MIN_SPEED:
+                continue  # a standing person's fitted velocity is noise: the watch radius covers them
             nearest = closest_approach((person.north, person.east), velocity, target, to_touchdown_s)
             if nearest < radius:
-                speed = (velocity[0] ** 2 + velocity[1] ** 2) ** 0.5
                 self._enter_emergency(vehicle, feed, f"person heading for the spot at {speed:.1f} m/s: within "
                                       f"{nearest:.2f} m of it before touchdown in {to_touchdown_s:.1f} s: climbing "
                                       "to the safe height and re-planning", "spot_approached",

@@ -118,6 +118,13 @@ def test_person_walking_past_the_spot_does_not_stop_the_descent() -> None:
     assert not [e for d in decisions for e in d.events if e.cause in ("spot_approached", "spot_unsafe")]
 
 
+def test_a_standing_persons_drift_is_no_approach() -> None:
+    m = Mission(config(danger_margin=0.0), solver=FakeSolver(ok(-1.0, 0.0)))
+    _, decisions = _descend_towards(m, lambda t: (1.5 - 0.3 * (t - 17.5), 0.0))  # 0.3 m/s toward it: noise
+    assert m.state is State.LANDING and len(decisions) == 12
+    assert not [e for d in decisions for e in d.events if e.cause in ("spot_approached", "spot_unsafe")]
+
+
 def test_climb_comes_before_the_new_spot() -> None:
     solver = FakeSolver(ok(-1.0, 0.0), ok(0.0, 1.0))
     m = Mission(config(), solver=solver)

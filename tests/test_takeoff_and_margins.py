@@ -161,6 +161,18 @@ def test_replans_are_capped_then_the_vehicle_holds_at_the_safe_height() -> None:
     assert m.state is State.PRELANDING and causes(d) == ["zone_clear"]
 
 
+def test_a_low_battery_on_the_ground_never_arms() -> None:
+    m = Mission(config())
+    rig = Rig(m)
+    rig.step(0.0, battery=0.15)
+    assert kinds(rig.step(1.25)) == [OFF]
+    m.command_result(OFF, True, 1.25)
+    d = rig.step(1.375, mode=6, sub=0)
+    assert kinds(d) == [] and m.state is State.ABORTED and m.outcome == "aborted"
+    assert d.events[0].cause == "takeoff_battery_low"
+    assert d.events[0].reason == "battery low (15 %) on the ground: not taking off"
+
+
 def test_with_the_battery_low_the_replan_cap_does_not_hold_the_vehicle_up() -> None:
     solver = FakeSolver(ok(-1.0, 0.0))
     m = Mission(config(hover_timeout_s=0.1, replan_max=1), solver=solver)
