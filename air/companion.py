@@ -4,7 +4,7 @@ The FSM is pure; the companion ticks it at ``TICK_HZ`` through :class:`air.shell
 (the same tick the lockstep Monte Carlo loop flies): snapshots in, command requests out as MAVLink
 commands and their acks back as results, every event logged as a JSON line. Around that tick it
 connects and checks PX4, streams the setpoint from its own thread and tells the pad its landing
-state.
+state and the cause of its latest decision (:mod:`air.landing_cause`).
 """
 
 from __future__ import annotations
@@ -16,6 +16,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 from air import landing_optimizer  # noqa: F401  (SciPy loads at start-up, not at the first solve in flight)
+from air.landing_cause import UNKNOWN, cause_changes
 from air.mission_config import MissionConfig
 from air.mission_types import CommandKind, Decision
 from air.pad_feed import PadFeed
@@ -72,6 +73,8 @@ class Companion:
         self._stop = threading.Event()
         self._last_landing_state = -math.inf
         self._last_state: str | None = None
+        self._cause = UNKNOWN  # PANODOCK_LANDING_CAUSE of the mission's latest decision
+        self._last_cause = UNKNOWN
         self._started = self.clock.now()
         self.px4_params: dict[str, float | int] = {}
 
@@ -158,14 +161,18 @@ class Companion:
 
     def tick(self, now: float) -> Decision:
         decision = self.shell.tick(now)
+        for cause in cause_changes(self._cause, decision.events):  # each one told, also several in a step
+            self._cause = cause
+            self._send_landing_state(now, self.shell.last_vehicle)
         self._send_landing_state(now, self.shell.last_vehicle)
         return decision
 
     def _send_landing_state(self, now: float, vehicle) -> None:
         state = self.mission.state.value
-        if state == self._last_state and now - self._last_landing_state < LANDING_STATE_PERIOD_S:
+        unchanged = state == self._last_state and self._cause == self._last_cause
+        if unchanged and now - self._last_landing_state < LANDING_STATE_PERIOD_S:
             return
-        self._last_state, self._last_landing_state = state, now
+        self._last_state, self._last_cause, self._last_landing_state = state, self._cause, now
         pad = self.feed.pad_position or (0.0, 0.0, 0.0)
         pos = vehicle.position or (math.nan, math.nan, math.nan)
         spot = self.mission.target_spot
@@ -174,7 +181,7 @@ class Companion:
             time_boot_ms=int((now - self._started) * 1000) & 0xFFFFFFFF, spot_north=spot_n, spot_east=spot_e,
             vehicle_north=pos[0] - pad[0], vehicle_east=pos[1] - pad[1], vehicle_down=pos[2] - pad[2],
             nearest_person_dm=0xFFFF, pad_id=int(self.values["PDA_PAD_ID"]),
-            state=mission_state_code(self.mission.state)))
+            state=mission_state_code(self.mission.state), cause=self._cause))
 
     # -- shutdown ---------------------------------------------------------------------------
     def _stopped(self) -> bool:

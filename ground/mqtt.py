@@ -83,6 +83,8 @@ def persons_payload(pad_id: int, persons: tuple[PadPerson, ...], *, frame_seq: i
 
 def landing_state_payload(pad_id: int, msg: Any, *, wall_time: float | None = None) -> dict[str, Any]:
     names = _names("PANODOCK_MISSION_STATE", value=msg.state)
+    cause = int(getattr(msg, "cause", 0))  # 0 (UNKNOWN) too from an air unit that predates the field
+    causes = _names("PANODOCK_LANDING_CAUSE", value=cause)
 
     def num(v: float) -> float | None:
         return None if v != v else round(float(v), 3)  # NaN -> null
@@ -92,6 +94,7 @@ def landing_state_payload(pad_id: int, msg: Any, *, wall_time: float | None = No
             "vehicle_north": num(msg.vehicle_north), "vehicle_east": num(msg.vehicle_east),
             "vehicle_down": num(msg.vehicle_down),
             "nearest_person_m": None if msg.nearest_person_dm == 0xFFFF else msg.nearest_person_dm / 10.0,
+            "cause": causes[0] if causes else str(cause), "cause_code": cause,
             "time": wall_time if wall_time is not None else time.time()}
 
 

@@ -63,25 +63,25 @@ def check_limits(xml_path: Path = XML_PATH) -> None:
                 raise ValueError(f"{xml_path}: {msg.get('name')}.{field.get('name')} is undocumented")
 
 
-def generate(output: Path) -> None:
-    """Write the bindings of ``panodock.xml`` to ``output`` (a .py file)."""
+def generate(output: Path, xml_path: Path = XML_PATH) -> None:
+    """Write the bindings of ``xml_path`` (``panodock.xml``) to ``output`` (a .py file)."""
     from pymavlink import dialects
     from pymavlink.generator import mavgen
 
-    check_limits()
+    check_limits(xml_path)
     v20 = Path(dialects.__file__).parent / "v20"
     with tempfile.TemporaryDirectory() as tmp:
         tmp_dir = Path(tmp)
         for include in ("common.xml", "standard.xml", "minimal.xml"):
             shutil.copy(v20 / include, tmp_dir / include)
         xml_copy = tmp_dir / "panodock.xml"
-        shutil.copy(XML_PATH, xml_copy)
+        shutil.copy(xml_path, xml_copy)
         opts = mavgen.Opts(str(tmp_dir / "panodock"), wire_protocol="2.0", language="Python3",
                            validate=True, strict_units=False)
         with contextlib.redirect_stdout(io.StringIO()):
             ok = mavgen.mavgen(opts, [str(xml_copy)])
         if not ok:
-            raise RuntimeError("mavgen failed on panodock.xml")
+            raise RuntimeError(f"mavgen failed on {xml_path}")
         output.parent.mkdir(parents=True, exist_ok=True)
         shutil.copy(tmp_dir / "panodock.py", output)
 

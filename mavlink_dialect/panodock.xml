@@ -47,6 +47,48 @@
       <entry value="10" name="PANODOCK_MISSION_STATE_PILOT"><description>A pilot took the vehicle out of OFFBOARD: the air unit commands nothing.</description></entry>
       <entry value="11" name="PANODOCK_MISSION_STATE_ABORTED"><description>The air unit gave up (e.g. OFFBOARD refused) and commands nothing.</description></entry>
     </enum>
+    <enum name="PANODOCK_LANDING_CAUSE">
+      <description>Cause of the air unit's latest decision (PANODOCK_LANDING_STATE.cause): the cause of its last state transition, or of a later decision inside the state that this enum names. The description is the text an operator reads.</description>
+      <entry value="0" name="PANODOCK_LANDING_CAUSE_UNKNOWN"><description>No cause known: none given yet, one this dialect does not name, or an air unit that does not send the field.</description></entry>
+      <entry value="1" name="PANODOCK_LANDING_CAUSE_PERSON_IN_ZONE"><description>A person in the scan zone around the pad: retreating to hover.</description></entry>
+      <entry value="2" name="PANODOCK_LANDING_CAUSE_LANDING_ABORTED"><description>A person came into the zone during the descent onto the pad: landing aborted, climbing back to retreat.</description></entry>
+      <entry value="3" name="PANODOCK_LANDING_CAUSE_HOVER_TIMEOUT"><description>Someone still in the zone after the hover timeout: emergency landing on a spot away from people.</description></entry>
+      <entry value="4" name="PANODOCK_LANDING_CAUSE_BATTERY_LOW"><description>Battery low: going to the pre-landing point at once, or landing away from people without waiting.</description></entry>
+      <entry value="5" name="PANODOCK_LANDING_CAUSE_PERSON_IN_ZONE_BATTERY_LOW"><description>A person in the scan zone with the battery low: emergency landing without hovering.</description></entry>
+      <entry value="6" name="PANODOCK_LANDING_CAUSE_SPOT_CHOSEN"><description>A landing spot away from everyone was chosen: flying there.</description></entry>
+      <entry value="7" name="PANODOCK_LANDING_CAUSE_SPOT_INFEASIBLE"><description>No landing spot far enough from everyone: hovering at the safe height, searching again.</description></entry>
+      <entry value="8" name="PANODOCK_LANDING_CAUSE_SPOT_REACHED"><description>Above the chosen landing spot at the safe height: descending there, people watched.</description></entry>
+      <entry value="9" name="PANODOCK_LANDING_CAUSE_SPOT_UNSAFE"><description>A person came too near the landing spot: climbing to the safe height and choosing another.</description></entry>
+      <entry value="10" name="PANODOCK_LANDING_CAUSE_SPOT_APPROACHED"><description>A person heading for the landing spot would reach it before touchdown: climbing to the safe height and choosing another.</description></entry>
+      <entry value="11" name="PANODOCK_LANDING_CAUSE_REPLANS_EXHAUSTED"><description>Too many re-plans in this approach: holding at the safe height until the zone clears.</description></entry>
+      <entry value="12" name="PANODOCK_LANDING_CAUSE_FEED_UNKNOWN"><description>The pad's persons feed is unknown (stale, unsigned or unhealthy): holding, not descending.</description></entry>
+      <entry value="13" name="PANODOCK_LANDING_CAUSE_FEED_KNOWN"><description>The pad's persons feed is known again: resuming.</description></entry>
+      <entry value="14" name="PANODOCK_LANDING_CAUSE_BATTERY_LOW_FEED_UNKNOWN"><description>Battery low with the persons feed unknown: landing on the pad with PX4's land mode, or holding until PX4's battery failsafe acts.</description></entry>
+      <entry value="15" name="PANODOCK_LANDING_CAUSE_ZONE_CLEAR"><description>The zone stayed clear: landing on the pad, or resuming the approach.</description></entry>
+      <entry value="16" name="PANODOCK_LANDING_CAUSE_RETREAT_REACHED"><description>At the retreat point: hovering until the zone is clear or the hover timeout.</description></entry>
+      <entry value="17" name="PANODOCK_LANDING_CAUSE_TOUCHDOWN"><description>Touchdown: PX4 reports the vehicle on the ground; disarming.</description></entry>
+      <entry value="18" name="PANODOCK_LANDING_CAUSE_MOTOR_STOP"><description>In ground contact with a person near: stopping the motors (forced disarm).</description></entry>
+      <entry value="19" name="PANODOCK_LANDING_CAUSE_LANDED"><description>Disarmed on the ground: landed.</description></entry>
+      <entry value="20" name="PANODOCK_LANDING_CAUSE_DISARMED_IN_FLIGHT"><description>Disarmed without a landing: the air unit stopped.</description></entry>
+      <entry value="21" name="PANODOCK_LANDING_CAUSE_TAKEOFF_WAIT"><description>Not arming: someone in or heading into the take-off zone, or the persons feed unknown; waiting on the ground.</description></entry>
+      <entry value="22" name="PANODOCK_LANDING_CAUSE_TAKEOFF_ZONE_CLEAR"><description>Take-off zone clear: waiting the clear time before arming.</description></entry>
+      <entry value="23" name="PANODOCK_LANDING_CAUSE_TAKEOFF_REFUSED"><description>Take-off refused: the take-off zone did not clear within the wait; not flying.</description></entry>
+      <entry value="24" name="PANODOCK_LANDING_CAUSE_TAKEOFF_BATTERY_LOW"><description>Battery low on the ground: not taking off.</description></entry>
+      <entry value="25" name="PANODOCK_LANDING_CAUSE_TAKEOFF_ABORTED"><description>Someone came into the take-off zone (or the battery ran low) before lift-off: take-off aborted, disarming.</description></entry>
+      <entry value="26" name="PANODOCK_LANDING_CAUSE_TAKEOFF_ABORT_FAILED"><description>The vehicle lifted off before the take-off abort disarmed it: climbing on, out of reach.</description></entry>
+      <entry value="27" name="PANODOCK_LANDING_CAUSE_ARMED"><description>Armed in OFFBOARD: taking off.</description></entry>
+      <entry value="28" name="PANODOCK_LANDING_CAUSE_TAKEOFF_DONE"><description>Take-off height reached: flying the mission, or to the pre-landing point without waypoints.</description></entry>
+      <entry value="29" name="PANODOCK_LANDING_CAUSE_MISSION_DONE"><description>Last waypoint reached: flying to the pre-landing point.</description></entry>
+      <entry value="30" name="PANODOCK_LANDING_CAUSE_PILOT_TAKEOVER"><description>The vehicle left OFFBOARD while armed: the pilot or PX4 has control; the air unit commands nothing.</description></entry>
+      <entry value="31" name="PANODOCK_LANDING_CAUSE_OTHER_IN_CONTROL"><description>Someone else has control (the vehicle was not in OFFBOARD when the air unit would take it): the air unit commands nothing.</description></entry>
+      <entry value="32" name="PANODOCK_LANDING_CAUSE_OFFBOARD_REFUSED"><description>PX4 refused OFFBOARD every time it was asked: not flying, or PX4 keeps holding.</description></entry>
+      <entry value="33" name="PANODOCK_LANDING_CAUSE_ARM_REFUSED"><description>PX4 refused to arm every time it was asked: not flying.</description></entry>
+      <entry value="34" name="PANODOCK_LANDING_CAUSE_LAND_REFUSED"><description>PX4 did not accept its land mode: holding; PX4's own failsafes act.</description></entry>
+      <entry value="35" name="PANODOCK_LANDING_CAUSE_TAKEBACK"><description>The air unit started with the vehicle airborne: taking the flight back at the safe height, then landing as usual.</description></entry>
+      <entry value="36" name="PANODOCK_LANDING_CAUSE_AIRBORNE_START_HOLD"><description>The air unit started with the vehicle airborne in OFFBOARD and no pad position: holding where it is.</description></entry>
+      <entry value="37" name="PANODOCK_LANDING_CAUSE_PX4_LINK_LOST"><description>PX4 link lost (no fresh heartbeat or position): holding the last setpoint's position, no decisions.</description></entry>
+      <entry value="38" name="PANODOCK_LANDING_CAUSE_PX4_LINK_BACK"><description>PX4 link back: deciding again.</description></entry>
+    </enum>
   </enums>
   <messages>
     <message id="50000" name="PANODOCK_PERSONS">
@@ -81,7 +123,7 @@
       <field type="uint8_t" name="persons_rate_hz" units="Hz">Rate at which PANODOCK_PERSONS is sent now.</field>
     </message>
     <message id="50002" name="PANODOCK_LANDING_STATE">
-      <description>The air unit's landing state, sent to the pad at 2 Hz and on every state change.</description>
+      <description>The air unit's landing state, sent to the pad at 2 Hz and on every change of state or cause.</description>
       <field type="uint32_t" name="time_boot_ms" units="ms">Time on the air unit's clock (milliseconds since it started).</field>
       <field type="float" name="spot_north" units="m">Chosen landing spot, pad-frame north (NaN when none chosen).</field>
       <field type="float" name="spot_east" units="m">Chosen landing spot, pad-frame east (NaN when none chosen).</field>
@@ -91,6 +133,8 @@
       <field type="uint16_t" name="nearest_person_dm" units="dm">Distance from the landing target to the nearest person (65535 = none or unknown).</field>
       <field type="uint8_t" name="pad_id">Id of the pad the vehicle lands on.</field>
       <field type="uint8_t" name="state" enum="PANODOCK_MISSION_STATE">Mission state.</field>
+      <extensions/>
+      <field type="uint8_t" name="cause" enum="PANODOCK_LANDING_CAUSE">Cause of the latest decision: the last state transition's, or a later one inside the state that the enum names (0 = unknown; 0 too from an air unit that predates the field).</field>
     </message>
   </messages>
 </mavlink>

@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import importlib.util
 import math
+import re
 import time
 
 import pytest
 
+from mavlink_dialect import XML_PATH
 from mavlink_dialect.generate import BINDINGS_PATH, MAX_PAYLOAD, generate, payload_sizes
 from panodock.dialect import mavlink
 from panodock.link import MavLink
@@ -26,6 +29,7 @@ def test_payloads_fit_mavlink_limit_and_the_radio_budget():
     assert set(sizes) == {"PANODOCK_PERSONS", "PANODOCK_PAD_STATUS", "PANODOCK_LANDING_STATE"}
     assert all(size <= MAX_PAYLOAD for size in sizes.values())
     assert sizes["PANODOCK_PERSONS"] == 51
+    assert sizes["PANODOCK_LANDING_STATE"] == 29  # 28 before the cause extension
 
 
 def _pair(port, key=None, sign_rx=True):
@@ -54,7 +58,8 @@ def _all_messages():
         pad_id=3, health=mavlink.PANODOCK_PAD_HEALTH_DEGRADED, persons_rate_hz=30)
     landing = mavlink.MAVLink_panodock_landing_state_message(
         time_boot_ms=99, spot_north=0.5, spot_east=-0.75, vehicle_north=1.0, vehicle_east=2.0,
-        vehicle_down=-2.5, nearest_person_dm=12, pad_id=3, state=mavlink.PANODOCK_MISSION_STATE_HOVER)
+        vehicle_down=-2.5, nearest_person_dm=12, pad_id=3, state=mavlink.PANODOCK_MISSION_STATE_HOVER,
+        cause=mavlink.PANODOCK_LANDING_CAUSE_RETREAT_REACHED)
     return encode_frame(frame) + [status, landing]
 
 
@@ -127,3 +132,57 @@ def test_bad_parts_field_is_refused():
         decode_part(msg)
     assembler = FrameAssembler()
     assert assembler.add(msg, 0.0) is None and assembler.stats.malformed == 1
+
+
+# -- PANODOCK_LANDING_STATE.cause: a MAVLink 2 extension, so decoders from before it still work ----
+
+@pytest.fixture(scope="module")
+def before_cause(tmp_path_factory):
+    """The bindings of the dialect as it was before the cause extension (generated from the XML without it)."""
+    folder = tmp_path_factory.mktemp("before_cause")
+    xml = XML_PATH.read_text(encoding="utf-8")
+    old_xml = re.sub(r"\s*<extensions/>\s*<field [^>]*name=\"cause\".*?</field>", "", xml, flags=re.S)
+    assert "<extensions/>" not in old_xml and 'name="cause"' not in old_xml
+    (folder / "panodock.xml").write_text(old_xml, encoding="utf-8")
+    generate(folder / "bindings.py", folder / "panodock.xml")
+    spec = importlib.util.spec_from_file_location("panodock_before_cause", folder / "bindings.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+_LANDING = dict(time_boot_ms=7, spot_north=1.5, spot_east=-2.0, vehicle_north=0.25, vehicle_east=0.5,
+                vehicle_down=-3.0, nearest_person_dm=14, pad_id=2,
+                state=mavlink.PANODOCK_MISSION_STATE_EMERGENCY_LANDING)
+
+
+def _packed(bindings, **fields) -> bytes:
+    return bindings.MAVLink_panodock_landing_state_message(**fields).pack(bindings.MAVLink(None, 1, 191))
+
+
+def test_landing_cause_rides_after_the_old_payload_and_round_trips():
+    wire = _packed(mavlink, **_LANDING, cause=mavlink.PANODOCK_LANDING_CAUSE_HOVER_TIMEOUT)
+    assert mavlink.PANODOCK_LANDING_CAUSE_HOVER_TIMEOUT == 3
+    assert wire[1] == 29 and wire[10 + 28] == 3  # payload length; the cause is its last byte
+    got = mavlink.MAVLink(None).decode(bytearray(wire))
+    assert got.cause == 3 and got.state == mavlink.PANODOCK_MISSION_STATE_EMERGENCY_LANDING
+    assert (got.time_boot_ms, got.spot_east, got.nearest_person_dm, got.pad_id) == (7, -2.0, 14, 2)
+
+
+def test_an_old_format_landing_state_decodes_with_cause_unknown(before_cause):
+    assert "cause" not in before_cause.MAVLink_panodock_landing_state_message.fieldnames
+    assert before_cause.MAVLink_panodock_landing_state_message.crc_extra == \
+        mavlink.MAVLink_panodock_landing_state_message.crc_extra == 135  # extensions are outside CRC_EXTRA
+    old_wire = _packed(before_cause, **_LANDING)
+    assert old_wire[1] == 28
+    got = mavlink.MAVLink(None).decode(bytearray(old_wire))
+    assert got.cause == mavlink.PANODOCK_LANDING_CAUSE_UNKNOWN == 0
+    assert [getattr(got, k) for k in _LANDING] == list(_LANDING.values())
+    assert _packed(mavlink, **_LANDING, cause=0) == old_wire  # MAVLink 2 drops the trailing zero
+
+
+def test_a_decoder_from_before_the_cause_reads_a_new_landing_state(before_cause):
+    wire = _packed(mavlink, **_LANDING, cause=mavlink.PANODOCK_LANDING_CAUSE_SPOT_UNSAFE)
+    got = before_cause.MAVLink(None).decode(bytearray(wire))
+    assert got.get_type() == "PANODOCK_LANDING_STATE" and not hasattr(got, "cause")
+    assert [getattr(got, k) for k in _LANDING] == list(_LANDING.values())

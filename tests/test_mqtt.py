@@ -120,7 +120,9 @@ def test_payloads_are_plain_json_with_names():
                                                          mavlink.PANODOCK_MISSION_STATE_LANDING)
     ls = landing_state_payload(3, msg, wall_time=2.0)
     assert ls["state"] == "LANDING" and ls["spot_north"] is None and ls["nearest_person_m"] is None
-    assert ls["vehicle_down"] == -3.0
+    assert ls["vehicle_down"] == -3.0 and (ls["cause"], ls["cause_code"]) == ("UNKNOWN", 0)
+    msg.cause = mavlink.PANODOCK_LANDING_CAUSE_MOTOR_STOP
+    assert (landing_state_payload(3, msg)["cause"], landing_state_payload(3, msg)["cause_code"]) == ("MOTOR_STOP", 18)
     assert topic(3, "status") == "panodock/3/status"
     assert parse_broker_url("mqtt://broker.local:1884") == ("broker.local", 1884)
     assert parse_broker_url("10.0.0.2") == ("10.0.0.2", 1883)

@@ -192,7 +192,8 @@ def test_parameters_are_served_and_applied_and_landing_states_forwarded(udp_port
         rx.link.send(mavlink.MAVLink_param_set_message(200, GROUND_COMPONENT_ID, b"PDG_CONF_THR", 0.95,
                                                        mavlink.MAV_PARAM_TYPE_REAL32))
         rx.link.send(mavlink.MAVLink_panodock_landing_state_message(
-            1, 0.0, 0.0, 0.5, 0.5, -1.0, 30, 1, mavlink.PANODOCK_MISSION_STATE_PRELANDING))
+            1, 0.0, 0.0, 0.5, 0.5, -1.0, 30, 1, mavlink.PANODOCK_MISSION_STATE_PRELANDING,
+            mavlink.PANODOCK_LANDING_CAUSE_BATTERY_LOW))
         values = lambda: {decode_param_id(m.param_id): m.param_value for m in rx.other
                           if m.get_type() == "PARAM_VALUE"}
         assert rx.wait(lambda: "PDG_PUB_RATE" in values() and "PDG_CONF_THR" in values())
@@ -203,6 +204,7 @@ def test_parameters_are_served_and_applied_and_landing_states_forwarded(udp_port
         link.close()
         rx.link.close()
     assert pipe.parts.mqtt.landing[0]["state"] == "PRELANDING" and pipe.parts.mqtt.landing[0]["nearest_person_m"] == 3.0
+    assert (pipe.parts.mqtt.landing[0]["cause"], pipe.parts.mqtt.landing[0]["cause_code"]) == ("BATTERY_LOW", 4)
     assert pipe.parts.mqtt.status and pipe.parts.mqtt.persons
 
 

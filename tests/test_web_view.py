@@ -74,6 +74,54 @@ def test_the_view_keeps_short_trails_a_timeline_and_the_landing_state():
     assert view.summary(107.0)["state"] == "EMERGENCY_LANDING"
 
 
+def _landing_wire(state: int, cause: int | None = None) -> dict:
+    """A PANODOCK_LANDING_STATE through real bytes into the pad's payload (no cause: as an air unit
+    from before the field sends it, the same bytes)."""
+    from ground.mqtt import landing_state_payload
+    from panodock.dialect import mavlink
+
+    extra = {} if cause is None else {"cause": cause}
+    msg = mavlink.MAVLink_panodock_landing_state_message(5, float("nan"), float("nan"), 0.5, 0.0, -2.5, 0xFFFF, 1,
+                                                         state, **extra)
+    return landing_state_payload(1, mavlink.MAVLink(None).decode(bytearray(msg.pack(mavlink.MAVLink(None, 1, 191)))),
+                                 wall_time=0.0)
+
+
+def test_the_page_shows_the_landing_cause_as_the_reason():
+    from panodock.dialect import mavlink as m
+
+    retreat = "At the retreat point: hovering until the zone is clear or the hover timeout."
+    feed = "The pad's persons feed is unknown (stale, unsigned or unhealthy): holding, not descending."
+    timeout = "Someone still in the zone after the hover timeout: emergency landing on a spot away from people."
+    view = PadView(key="1", title="pad 1")
+    view.on_landing_state(_landing_wire(m.PANODOCK_MISSION_STATE_HOVER, m.PANODOCK_LANDING_CAUSE_RETREAT_REACHED), 1.0)
+    view.on_landing_state(_landing_wire(m.PANODOCK_MISSION_STATE_HOVER, m.PANODOCK_LANDING_CAUSE_RETREAT_REACHED), 1.5)
+    view.on_landing_state(_landing_wire(m.PANODOCK_MISSION_STATE_HOVER, m.PANODOCK_LANDING_CAUSE_FEED_UNKNOWN), 2.0)
+    assert view.snapshot(2.0)["landing"]["reason"] == feed
+    view.on_landing_state(_landing_wire(m.PANODOCK_MISSION_STATE_EMERGENCY_LANDING,
+                                        m.PANODOCK_LANDING_CAUSE_HOVER_TIMEOUT), 3.0)
+    landing = view.snapshot(3.0)["landing"]
+    assert (landing["state"], landing["cause"], landing["reason"]) == ("EMERGENCY_LANDING", "HOVER_TIMEOUT", timeout)
+    assert [e["text"] for e in view.snapshot(3.0)["timeline"]] == [
+        f"START -> HOVER: {retreat}", f"HOVER: {feed}", f"HOVER -> EMERGENCY_LANDING: {timeout}"]
+    # an air unit from before the cause: UNKNOWN, no reason, and the last one is not kept
+    view.on_landing_state(_landing_wire(m.PANODOCK_MISSION_STATE_LANDING), 4.0)
+    landing = view.snapshot(4.0)["landing"]
+    assert (landing["state"], landing["cause"], landing["reason"]) == ("LANDING", "UNKNOWN", None)
+    assert view.timeline[-1]["text"] == "EMERGENCY_LANDING -> LANDING"
+    # a code newer than this pad's dialect (ground.mqtt writes its number)
+    view.on_landing_state({**_landing_wire(m.PANODOCK_MISSION_STATE_LANDING), "cause": "200"}, 5.0)
+    assert view.snapshot(5.0)["landing"]["reason"] == "cause 200 (not named by this page's dialect)"
+
+
+def test_a_replays_logged_reason_still_wins_and_a_payload_without_cause_keeps_it():
+    view = PadView(key="1", title="pad 1")
+    view.on_landing_state({"state": "HOVER"}, 1.0, reason="at the retreat point: hovering (0.00 s hovered before)")
+    view.on_landing_state({"state": "HOVER"}, 1.1)
+    assert view.snapshot(1.1)["landing"]["reason"] == "at the retreat point: hovering (0.00 s hovered before)"
+    assert view.snapshot(1.1)["landing"]["cause"] is None
+
+
 def test_persons_with_bad_numbers_are_left_out():
     view = PadView(key="1", title="pad 1")
     view.on_persons({"persons": [{"track_id": 1, "north": float("nan"), "east": 0.0}, {"track_id": 2, "north": "x"},

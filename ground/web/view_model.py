@@ -10,8 +10,9 @@ the pixels of the downscaled picture.
 The drone's pad-relative fix (the pad camera seeing the drone) has its slot here,
 :meth:`PadView.drone_fix`, for the message that will carry it; PX4's own estimate comes from
 PANODOCK_LANDING_STATE (``vehicle_north`` / ``vehicle_east`` / ``vehicle_down``). That message
-carries the mission state but no reason: the page shows what the state means (the dialect's
-description) and, in a replay, the reason the air unit logged.
+carries the mission state and the cause of the air unit's latest decision: the page shows what the
+state means and the cause as its reason (both the dialect's descriptions), and in a replay the
+reason the air unit logged.
 """
 
 from __future__ import annotations
@@ -60,6 +61,15 @@ def state_meanings() -> dict[str, str]:
             if not e.name.endswith("ENUM_END")}
 
 
+def cause_texts() -> dict[str, str]:
+    """Landing cause name -> the dialect's description of it (the reason the page shows)."""
+    from panodock.dialect import mavlink
+
+    prefix = "PANODOCK_LANDING_CAUSE_"
+    return {e.name[len(prefix):]: e.description for e in mavlink.enums["PANODOCK_LANDING_CAUSE"].values()
+            if not e.name.endswith("ENUM_END")}
+
+
 def _num(value: Any) -> float | None:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         return None
@@ -90,6 +100,7 @@ class PadView:
         self.state_band: deque[tuple[float, str]] = deque(maxlen=BAND_LEN)
         self.health_band: deque[tuple[float, str]] = deque(maxlen=BAND_LEN)
         self._meanings = state_meanings()
+        self._causes = cause_texts()
 
     # -- what comes in ---------------------------------------------------------------------------
     def on_status(self, payload: Mapping[str, Any], now: float) -> None:
@@ -126,7 +137,16 @@ class PadView:
         self._arrivals.append(now)
 
     def on_landing_state(self, payload: Mapping[str, Any], now: float, *, reason: str | None = None) -> None:
+        """A landing state; ``reason`` is a replay's logged reason, else a payload's ``cause`` gives it
+        when the state or the cause changes (an UNKNOWN cause gives none)."""
         state = str(payload.get("state", "?"))
+        before = self.landing or {}
+        if reason is None and "cause" in payload:
+            cause = str(payload.get("cause"))
+            if before.get("state") != state or before.get("cause") != cause:
+                reason = self._cause_text(cause)
+                if reason is None:  # UNKNOWN: no reason, and the last one no longer holds
+                    self.landing_reason = None
         if not self.state_band or self.state_band[-1][1] != state:
             before = self.state_band[-1][1] if self.state_band else "START"
             self.state_band.append((now, state))
@@ -137,6 +157,11 @@ class PadView:
             self.landing_reason = reason
         self.landing = dict(payload)
         self.landing_at = now
+
+    def _cause_text(self, cause: str) -> str | None:
+        if cause == "UNKNOWN":
+            return None
+        return self._causes.get(cause) or f"cause {cause} (not named by this page's dialect)"
 
     def drone_fix(self, fix: DroneFix | None) -> None:
         """The slot for the pad-relative drone fix (see module doc); None clears it."""
@@ -168,6 +193,7 @@ class PadView:
             spot = [_num(self.landing.get("spot_north")), _num(self.landing.get("spot_east"))]
             vehicle = [_num(self.landing.get(k)) for k in ("vehicle_north", "vehicle_east", "vehicle_down")]
             landing = {"state": state, "meaning": self._meanings.get(state, ""), "reason": self.landing_reason,
+                       "cause": self.landing.get("cause"),
                        "spot": spot if None not in spot else None,
                        "vehicle": vehicle if None not in vehicle[:2] else None,
                        "nearest_person_m": _num(self.landing.get("nearest_person_m")),

@@ -420,6 +420,90 @@ enums["PANODOCK_MISSION_STATE"][11] = EnumEntry("PANODOCK_MISSION_STATE_ABORTED"
 PANODOCK_MISSION_STATE_ENUM_END = 12
 enums["PANODOCK_MISSION_STATE"][12] = EnumEntry("PANODOCK_MISSION_STATE_ENUM_END", """""")
 
+# PANODOCK_LANDING_CAUSE
+enums["PANODOCK_LANDING_CAUSE"] = Enum()
+enums["PANODOCK_LANDING_CAUSE"].bitmask = False
+PANODOCK_LANDING_CAUSE_UNKNOWN = 0
+enums["PANODOCK_LANDING_CAUSE"][0] = EnumEntry("PANODOCK_LANDING_CAUSE_UNKNOWN", """No cause known: none given yet, one this dialect does not name, or an air unit that does not send the field.""")
+PANODOCK_LANDING_CAUSE_PERSON_IN_ZONE = 1
+enums["PANODOCK_LANDING_CAUSE"][1] = EnumEntry("PANODOCK_LANDING_CAUSE_PERSON_IN_ZONE", """A person in the scan zone around the pad: retreating to hover.""")
+PANODOCK_LANDING_CAUSE_LANDING_ABORTED = 2
+enums["PANODOCK_LANDING_CAUSE"][2] = EnumEntry("PANODOCK_LANDING_CAUSE_LANDING_ABORTED", """A person came into the zone during the descent onto the pad: landing aborted, climbing back to retreat.""")
+PANODOCK_LANDING_CAUSE_HOVER_TIMEOUT = 3
+enums["PANODOCK_LANDING_CAUSE"][3] = EnumEntry("PANODOCK_LANDING_CAUSE_HOVER_TIMEOUT", """Someone still in the zone after the hover timeout: emergency landing on a spot away from people.""")
+PANODOCK_LANDING_CAUSE_BATTERY_LOW = 4
+enums["PANODOCK_LANDING_CAUSE"][4] = EnumEntry("PANODOCK_LANDING_CAUSE_BATTERY_LOW", """Battery low: going to the pre-landing point at once, or landing away from people without waiting.""")
+PANODOCK_LANDING_CAUSE_PERSON_IN_ZONE_BATTERY_LOW = 5
+enums["PANODOCK_LANDING_CAUSE"][5] = EnumEntry("PANODOCK_LANDING_CAUSE_PERSON_IN_ZONE_BATTERY_LOW", """A person in the scan zone with the battery low: emergency landing without hovering.""")
+PANODOCK_LANDING_CAUSE_SPOT_CHOSEN = 6
+enums["PANODOCK_LANDING_CAUSE"][6] = EnumEntry("PANODOCK_LANDING_CAUSE_SPOT_CHOSEN", """A landing spot away from everyone was chosen: flying there.""")
+PANODOCK_LANDING_CAUSE_SPOT_INFEASIBLE = 7
+enums["PANODOCK_LANDING_CAUSE"][7] = EnumEntry("PANODOCK_LANDING_CAUSE_SPOT_INFEASIBLE", """No landing spot far enough from everyone: hovering at the safe height, searching again.""")
+PANODOCK_LANDING_CAUSE_SPOT_REACHED = 8
+enums["PANODOCK_LANDING_CAUSE"][8] = EnumEntry("PANODOCK_LANDING_CAUSE_SPOT_REACHED", """Above the chosen landing spot at the safe height: descending there, people watched.""")
+PANODOCK_LANDING_CAUSE_SPOT_UNSAFE = 9
+enums["PANODOCK_LANDING_CAUSE"][9] = EnumEntry("PANODOCK_LANDING_CAUSE_SPOT_UNSAFE", """A person came too near the landing spot: climbing to the safe height and choosing another.""")
+PANODOCK_LANDING_CAUSE_SPOT_APPROACHED = 10
+enums["PANODOCK_LANDING_CAUSE"][10] = EnumEntry("PANODOCK_LANDING_CAUSE_SPOT_APPROACHED", """A person heading for the landing spot would reach it before touchdown: climbing to the safe height and choosing another.""")
+PANODOCK_LANDING_CAUSE_REPLANS_EXHAUSTED = 11
+enums["PANODOCK_LANDING_CAUSE"][11] = EnumEntry("PANODOCK_LANDING_CAUSE_REPLANS_EXHAUSTED", """Too many re-plans in this approach: holding at the safe height until the zone clears.""")
+PANODOCK_LANDING_CAUSE_FEED_UNKNOWN = 12
+enums["PANODOCK_LANDING_CAUSE"][12] = EnumEntry("PANODOCK_LANDING_CAUSE_FEED_UNKNOWN", """The pad's persons feed is unknown (stale, unsigned or unhealthy): holding, not descending.""")
+PANODOCK_LANDING_CAUSE_FEED_KNOWN = 13
+enums["PANODOCK_LANDING_CAUSE"][13] = EnumEntry("PANODOCK_LANDING_CAUSE_FEED_KNOWN", """The pad's persons feed is known again: resuming.""")
+PANODOCK_LANDING_CAUSE_BATTERY_LOW_FEED_UNKNOWN = 14
+enums["PANODOCK_LANDING_CAUSE"][14] = EnumEntry("PANODOCK_LANDING_CAUSE_BATTERY_LOW_FEED_UNKNOWN", """Battery low with the persons feed unknown: landing on the pad with PX4's land mode, or holding until PX4's battery failsafe acts.""")
+PANODOCK_LANDING_CAUSE_ZONE_CLEAR = 15
+enums["PANODOCK_LANDING_CAUSE"][15] = EnumEntry("PANODOCK_LANDING_CAUSE_ZONE_CLEAR", """The zone stayed clear: landing on the pad, or resuming the approach.""")
+PANODOCK_LANDING_CAUSE_RETREAT_REACHED = 16
+enums["PANODOCK_LANDING_CAUSE"][16] = EnumEntry("PANODOCK_LANDING_CAUSE_RETREAT_REACHED", """At the retreat point: hovering until the zone is clear or the hover timeout.""")
+PANODOCK_LANDING_CAUSE_TOUCHDOWN = 17
+enums["PANODOCK_LANDING_CAUSE"][17] = EnumEntry("PANODOCK_LANDING_CAUSE_TOUCHDOWN", """Touchdown: PX4 reports the vehicle on the ground; disarming.""")
+PANODOCK_LANDING_CAUSE_MOTOR_STOP = 18
+enums["PANODOCK_LANDING_CAUSE"][18] = EnumEntry("PANODOCK_LANDING_CAUSE_MOTOR_STOP", """In ground contact with a person near: stopping the motors (forced disarm).""")
+PANODOCK_LANDING_CAUSE_LANDED = 19
+enums["PANODOCK_LANDING_CAUSE"][19] = EnumEntry("PANODOCK_LANDING_CAUSE_LANDED", """Disarmed on the ground: landed.""")
+PANODOCK_LANDING_CAUSE_DISARMED_IN_FLIGHT = 20
+enums["PANODOCK_LANDING_CAUSE"][20] = EnumEntry("PANODOCK_LANDING_CAUSE_DISARMED_IN_FLIGHT", """Disarmed without a landing: the air unit stopped.""")
+PANODOCK_LANDING_CAUSE_TAKEOFF_WAIT = 21
+enums["PANODOCK_LANDING_CAUSE"][21] = EnumEntry("PANODOCK_LANDING_CAUSE_TAKEOFF_WAIT", """Not arming: someone in or heading into the take-off zone, or the persons feed unknown; waiting on the ground.""")
+PANODOCK_LANDING_CAUSE_TAKEOFF_ZONE_CLEAR = 22
+enums["PANODOCK_LANDING_CAUSE"][22] = EnumEntry("PANODOCK_LANDING_CAUSE_TAKEOFF_ZONE_CLEAR", """Take-off zone clear: waiting the clear time before arming.""")
+PANODOCK_LANDING_CAUSE_TAKEOFF_REFUSED = 23
+enums["PANODOCK_LANDING_CAUSE"][23] = EnumEntry("PANODOCK_LANDING_CAUSE_TAKEOFF_REFUSED", """Take-off refused: the take-off zone did not clear within the wait; not flying.""")
+PANODOCK_LANDING_CAUSE_TAKEOFF_BATTERY_LOW = 24
+enums["PANODOCK_LANDING_CAUSE"][24] = EnumEntry("PANODOCK_LANDING_CAUSE_TAKEOFF_BATTERY_LOW", """Battery low on the ground: not taking off.""")
+PANODOCK_LANDING_CAUSE_TAKEOFF_ABORTED = 25
+enums["PANODOCK_LANDING_CAUSE"][25] = EnumEntry("PANODOCK_LANDING_CAUSE_TAKEOFF_ABORTED", """Someone came into the take-off zone (or the battery ran low) before lift-off: take-off aborted, disarming.""")
+PANODOCK_LANDING_CAUSE_TAKEOFF_ABORT_FAILED = 26
+enums["PANODOCK_LANDING_CAUSE"][26] = EnumEntry("PANODOCK_LANDING_CAUSE_TAKEOFF_ABORT_FAILED", """The vehicle lifted off before the take-off abort disarmed it: climbing on, out of reach.""")
+PANODOCK_LANDING_CAUSE_ARMED = 27
+enums["PANODOCK_LANDING_CAUSE"][27] = EnumEntry("PANODOCK_LANDING_CAUSE_ARMED", """Armed in OFFBOARD: taking off.""")
+PANODOCK_LANDING_CAUSE_TAKEOFF_DONE = 28
+enums["PANODOCK_LANDING_CAUSE"][28] = EnumEntry("PANODOCK_LANDING_CAUSE_TAKEOFF_DONE", """Take-off height reached: flying the mission, or to the pre-landing point without waypoints.""")
+PANODOCK_LANDING_CAUSE_MISSION_DONE = 29
+enums["PANODOCK_LANDING_CAUSE"][29] = EnumEntry("PANODOCK_LANDING_CAUSE_MISSION_DONE", """Last waypoint reached: flying to the pre-landing point.""")
+PANODOCK_LANDING_CAUSE_PILOT_TAKEOVER = 30
+enums["PANODOCK_LANDING_CAUSE"][30] = EnumEntry("PANODOCK_LANDING_CAUSE_PILOT_TAKEOVER", """The vehicle left OFFBOARD while armed: the pilot or PX4 has control; the air unit commands nothing.""")
+PANODOCK_LANDING_CAUSE_OTHER_IN_CONTROL = 31
+enums["PANODOCK_LANDING_CAUSE"][31] = EnumEntry("PANODOCK_LANDING_CAUSE_OTHER_IN_CONTROL", """Someone else has control (the vehicle was not in OFFBOARD when the air unit would take it): the air unit commands nothing.""")
+PANODOCK_LANDING_CAUSE_OFFBOARD_REFUSED = 32
+enums["PANODOCK_LANDING_CAUSE"][32] = EnumEntry("PANODOCK_LANDING_CAUSE_OFFBOARD_REFUSED", """PX4 refused OFFBOARD every time it was asked: not flying, or PX4 keeps holding.""")
+PANODOCK_LANDING_CAUSE_ARM_REFUSED = 33
+enums["PANODOCK_LANDING_CAUSE"][33] = EnumEntry("PANODOCK_LANDING_CAUSE_ARM_REFUSED", """PX4 refused to arm every time it was asked: not flying.""")
+PANODOCK_LANDING_CAUSE_LAND_REFUSED = 34
+enums["PANODOCK_LANDING_CAUSE"][34] = EnumEntry("PANODOCK_LANDING_CAUSE_LAND_REFUSED", """PX4 did not accept its land mode: holding; PX4's own failsafes act.""")
+PANODOCK_LANDING_CAUSE_TAKEBACK = 35
+enums["PANODOCK_LANDING_CAUSE"][35] = EnumEntry("PANODOCK_LANDING_CAUSE_TAKEBACK", """The air unit started with the vehicle airborne: taking the flight back at the safe height, then landing as usual.""")
+PANODOCK_LANDING_CAUSE_AIRBORNE_START_HOLD = 36
+enums["PANODOCK_LANDING_CAUSE"][36] = EnumEntry("PANODOCK_LANDING_CAUSE_AIRBORNE_START_HOLD", """The air unit started with the vehicle airborne in OFFBOARD and no pad position: holding where it is.""")
+PANODOCK_LANDING_CAUSE_PX4_LINK_LOST = 37
+enums["PANODOCK_LANDING_CAUSE"][37] = EnumEntry("PANODOCK_LANDING_CAUSE_PX4_LINK_LOST", """PX4 link lost (no fresh heartbeat or position): holding the last setpoint's position, no decisions.""")
+PANODOCK_LANDING_CAUSE_PX4_LINK_BACK = 38
+enums["PANODOCK_LANDING_CAUSE"][38] = EnumEntry("PANODOCK_LANDING_CAUSE_PX4_LINK_BACK", """PX4 link back: deciding again.""")
+PANODOCK_LANDING_CAUSE_ENUM_END = 39
+enums["PANODOCK_LANDING_CAUSE"][39] = EnumEntry("PANODOCK_LANDING_CAUSE_ENUM_END", """""")
+
 # HL_FAILURE_FLAG
 enums["HL_FAILURE_FLAG"] = Enum()
 enums["HL_FAILURE_FLAG"].bitmask = True
@@ -6704,27 +6788,27 @@ setattr(MAVLink_panodock_pad_status_message, "name", mavlink_msg_deprecated_name
 class MAVLink_panodock_landing_state_message(MAVLink_message):
     """
     The air unit's landing state, sent to the pad at 2 Hz and on every
-    state change.
+    change of state or cause.
     """
 
     id = MAVLINK_MSG_ID_PANODOCK_LANDING_STATE
     msgname = "PANODOCK_LANDING_STATE"
-    fieldnames = ["time_boot_ms", "spot_north", "spot_east", "vehicle_north", "vehicle_east", "vehicle_down", "nearest_person_dm", "pad_id", "state"]
-    ordered_fieldnames = ["time_boot_ms", "spot_north", "spot_east", "vehicle_north", "vehicle_east", "vehicle_down", "nearest_person_dm", "pad_id", "state"]
-    fieldtypes = ["uint32_t", "float", "float", "float", "float", "float", "uint16_t", "uint8_t", "uint8_t"]
+    fieldnames = ["time_boot_ms", "spot_north", "spot_east", "vehicle_north", "vehicle_east", "vehicle_down", "nearest_person_dm", "pad_id", "state", "cause"]
+    ordered_fieldnames = ["time_boot_ms", "spot_north", "spot_east", "vehicle_north", "vehicle_east", "vehicle_down", "nearest_person_dm", "pad_id", "state", "cause"]
+    fieldtypes = ["uint32_t", "float", "float", "float", "float", "float", "uint16_t", "uint8_t", "uint8_t", "uint8_t"]
     fielddisplays_by_name: Dict[str, str] = {}
-    fieldenums_by_name: Dict[str, str] = {"state": "PANODOCK_MISSION_STATE"}
+    fieldenums_by_name: Dict[str, str] = {"state": "PANODOCK_MISSION_STATE", "cause": "PANODOCK_LANDING_CAUSE"}
     fieldunits_by_name: Dict[str, str] = {"time_boot_ms": "ms", "spot_north": "m", "spot_east": "m", "vehicle_north": "m", "vehicle_east": "m", "vehicle_down": "m", "nearest_person_dm": "dm"}
-    native_format = bytearray(b"<IfffffHBB")
-    orders = [0, 1, 2, 3, 4, 5, 6, 7, 8]
-    lengths = [1, 1, 1, 1, 1, 1, 1, 1, 1]
-    array_lengths = [0, 0, 0, 0, 0, 0, 0, 0, 0]
+    native_format = bytearray(b"<IfffffHBBB")
+    orders = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
+    lengths = [1, 1, 1, 1, 1, 1, 1, 1, 1, 1]
+    array_lengths = [0, 0, 0, 0, 0, 0, 0, 0, 0, 0]
     crc_extra = 135
-    unpacker = struct.Struct("<IfffffHBB")
+    unpacker = struct.Struct("<IfffffHBBB")
     instance_field = None
     instance_offset = -1
 
-    def __init__(self, time_boot_ms: int, spot_north: float, spot_east: float, vehicle_north: float, vehicle_east: float, vehicle_down: float, nearest_person_dm: int, pad_id: int, state: int):
+    def __init__(self, time_boot_ms: int, spot_north: float, spot_east: float, vehicle_north: float, vehicle_east: float, vehicle_down: float, nearest_person_dm: int, pad_id: int, state: int, cause: int = 0):
         MAVLink_message.__init__(self, MAVLink_panodock_landing_state_message.id, MAVLink_panodock_landing_state_message.msgname)
         self._fieldnames = MAVLink_panodock_landing_state_message.fieldnames
         self._instance_field = MAVLink_panodock_landing_state_message.instance_field
@@ -6738,9 +6822,10 @@ class MAVLink_panodock_landing_state_message(MAVLink_message):
         self.nearest_person_dm = nearest_person_dm
         self.pad_id = pad_id
         self.state = state
+        self.cause = cause
 
     def pack(self, mav: "MAVLink", force_mavlink1: bool = False) -> bytes:
-        return self._pack(mav, self.crc_extra, self.unpacker.pack(self.time_boot_ms, self.spot_north, self.spot_east, self.vehicle_north, self.vehicle_east, self.vehicle_down, self.nearest_person_dm, self.pad_id, self.state), force_mavlink1=force_mavlink1)
+        return self._pack(mav, self.crc_extra, self.unpacker.pack(self.time_boot_ms, self.spot_north, self.spot_east, self.vehicle_north, self.vehicle_east, self.vehicle_down, self.nearest_person_dm, self.pad_id, self.state, self.cause), force_mavlink1=force_mavlink1)
 
 
 # Define name on the class for backwards compatibility (it is now msgname).
@@ -17532,10 +17617,10 @@ class MAVLink(object):
         """
         self.send(self.panodock_pad_status_encode(time_boot_ms, calibration_crc, lat, lon, faults, detector_rate_chz, latency_ms, fisheye_cx, fisheye_cy, fisheye_radius, yaw_offset_cdeg, range_dm, pad_id, health, persons_rate_hz), force_mavlink1=force_mavlink1)
 
-    def panodock_landing_state_encode(self, time_boot_ms: int, spot_north: float, spot_east: float, vehicle_north: float, vehicle_east: float, vehicle_down: float, nearest_person_dm: int, pad_id: int, state: int) -> MAVLink_panodock_landing_state_message:
+    def panodock_landing_state_encode(self, time_boot_ms: int, spot_north: float, spot_east: float, vehicle_north: float, vehicle_east: float, vehicle_down: float, nearest_person_dm: int, pad_id: int, state: int, cause: int = 0) -> MAVLink_panodock_landing_state_message:
         """
         The air unit's landing state, sent to the pad at 2 Hz and on every
-        state change.
+        change of state or cause.
 
         time_boot_ms              : Time on the air unit's clock (milliseconds since it started). [ms] (type:uint32_t)
         spot_north                : Chosen landing spot, pad-frame north (NaN when none chosen). [m] (type:float)
@@ -17546,14 +17631,15 @@ class MAVLink(object):
         nearest_person_dm         : Distance from the landing target to the nearest person (65535 = none or unknown). [dm] (type:uint16_t)
         pad_id                    : Id of the pad the vehicle lands on. (type:uint8_t)
         state                     : Mission state. (type:uint8_t, values:PANODOCK_MISSION_STATE)
+        cause                     : Cause of the latest decision: the last state transition's, or a later one inside the state that the enum names (0 = unknown; 0 too from an air unit that predates the field). (type:uint8_t, values:PANODOCK_LANDING_CAUSE)
 
         """
-        return MAVLink_panodock_landing_state_message(time_boot_ms, spot_north, spot_east, vehicle_north, vehicle_east, vehicle_down, nearest_person_dm, pad_id, state)
+        return MAVLink_panodock_landing_state_message(time_boot_ms, spot_north, spot_east, vehicle_north, vehicle_east, vehicle_down, nearest_person_dm, pad_id, state, cause)
 
-    def panodock_landing_state_send(self, time_boot_ms: int, spot_north: float, spot_east: float, vehicle_north: float, vehicle_east: float, vehicle_down: float, nearest_person_dm: int, pad_id: int, state: int, force_mavlink1: bool = False) -> None:
+    def panodock_landing_state_send(self, time_boot_ms: int, spot_north: float, spot_east: float, vehicle_north: float, vehicle_east: float, vehicle_down: float, nearest_person_dm: int, pad_id: int, state: int, cause: int = 0, force_mavlink1: bool = False) -> None:
         """
         The air unit's landing state, sent to the pad at 2 Hz and on every
-        state change.
+        change of state or cause.
 
         time_boot_ms              : Time on the air unit's clock (milliseconds since it started). [ms] (type:uint32_t)
         spot_north                : Chosen landing spot, pad-frame north (NaN when none chosen). [m] (type:float)
@@ -17564,9 +17650,10 @@ class MAVLink(object):
         nearest_person_dm         : Distance from the landing target to the nearest person (65535 = none or unknown). [dm] (type:uint16_t)
         pad_id                    : Id of the pad the vehicle lands on. (type:uint8_t)
         state                     : Mission state. (type:uint8_t, values:PANODOCK_MISSION_STATE)
+        cause                     : Cause of the latest decision: the last state transition's, or a later one inside the state that the enum names (0 = unknown; 0 too from an air unit that predates the field). (type:uint8_t, values:PANODOCK_LANDING_CAUSE)
 
         """
-        self.send(self.panodock_landing_state_encode(time_boot_ms, spot_north, spot_east, vehicle_north, vehicle_east, vehicle_down, nearest_person_dm, pad_id, state), force_mavlink1=force_mavlink1)
+        self.send(self.panodock_landing_state_encode(time_boot_ms, spot_north, spot_east, vehicle_north, vehicle_east, vehicle_down, nearest_person_dm, pad_id, state, cause), force_mavlink1=force_mavlink1)
 
     def sys_status_encode(self, onboard_control_sensors_present: int, onboard_control_sensors_enabled: int, onboard_control_sensors_health: int, load: int, voltage_battery: int, current_battery: int, battery_remaining: int, drop_rate_comm: int, errors_comm: int, errors_count1: int, errors_count2: int, errors_count3: int, errors_count4: int, onboard_control_sensors_present_extended: int = 0, onboard_control_sensors_enabled_extended: int = 0, onboard_control_sensors_health_extended: int = 0) -> MAVLink_sys_status_message:
         """

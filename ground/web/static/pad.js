@@ -150,7 +150,7 @@
     else {
       rows.push(["state", L.state]);
       rows.push(["meaning", L.meaning || "–"]);
-      rows.push(["reason", L.reason || "not carried by PANODOCK_LANDING_STATE"]);
+      rows.push(["reason", L.reason || (L.cause ? "unknown (the air unit named no cause)" : "none logged")]);
       rows.push(["spot", L.spot ? "N " + fmt(L.spot[0]) + " m, E " + fmt(L.spot[1]) + " m" : "none chosen"]);
       rows.push(["drone (PX4)", L.vehicle ? "N " + fmt(L.vehicle[0]) + ", E " + fmt(L.vehicle[1]) + ", up " + fmt(-L.vehicle[2]) + " m" : "–"]);
       rows.push(["nearest person", L.nearest_person_m == null ? "none / unknown" : fmt(L.nearest_person_m, 1) + " m from the target"]);
