@@ -88,12 +88,11 @@ class Companion:
         self.vehicle.request_streams()
         px4 = self.px4_params = self.vehicle.read_params(PX4_PARAMS)
         self.log.write({"t": self.clock.now(), "event": "px4_params", "values": px4})
-        for name, wanted in REQUIRED_PX4.items():
+        for name, (wanted, why) in REQUIRED_PX4.items():
             if name in px4 and px4[name] != wanted:  # set it, say so, and check what PX4 now holds
                 now_value = self.vehicle.set_param(name, wanted)
                 self.log.write({"t": self.clock.now(), "event": "px4_param_set", "name": name, "from": px4[name],
-                                "to": wanted, "now": now_value,
-                                "reason": f"{name} {px4[name]} -> {wanted}: PX4 holds on companion loss"})
+                                "to": wanted, "now": now_value, "reason": f"{name} {px4[name]} -> {wanted}: {why}"})
                 if now_value is not None:
                     px4[name] = now_value
         return configuration_problems(self.values, px4)

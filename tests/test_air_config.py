@@ -33,6 +33,15 @@ def test_offboard_loss_must_make_px4_hold(action):
     assert "did not report COM_OBL_RC_ACT" in missing
 
 
+@pytest.mark.parametrize("action", [0, 1, 3])
+def test_battery_failsafe_must_land_where_the_vehicle_waits(action):
+    (problem,) = configuration_problems(AIR_PARAMS.defaults(), PX4_DEFAULTS | {"COM_LOW_BAT_ACT": action})
+    assert problem == (f"COM_LOW_BAT_ACT is {action}, not 2 (Land): at the critical battery level PX4 would not land "
+                       "where the vehicle waits (Return flies to the pad, where the people are, and lands there blind); "
+                       "set COM_LOW_BAT_ACT to 2")
+    assert configuration_problems(AIR_PARAMS.defaults(), PX4_DEFAULTS | {"COM_LOW_BAT_ACT": 2}) == []
+
+
 def test_search_radius_beyond_scan_radius_is_refused():
     values = AIR_PARAMS.defaults() | {"PDA_R_SEARCH": 4.0}
     assert "r_l <= r_s" in configuration_problems(values, PX4_DEFAULTS)[0]

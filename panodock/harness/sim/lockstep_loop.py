@@ -21,6 +21,7 @@ from air.mission_config import MissionConfig
 from air.mission_types import Setpoint
 from air.pad_feed import PadStatus, judge_feed
 from air.parameters import AIR_PARAMS
+from air.preflight import REQUIRED_PX4
 from air.px4_protocol import (AIR_COMPONENT_ID, FINAL_OUTCOMES, CommandResult, command_long_params, command_result,
                               vehicle_snapshot)
 from air.shell import MissionShell
@@ -135,7 +136,8 @@ class _Run:
         self.values = values = AIR_PARAMS.defaults() | scenario.params
         self.mission = mission_factory(MissionConfig.from_params(values, pad_position=PAD,
                                                                   waypoints=scenario.waypoints))
-        self.model = Px4Model(seed=seed, physics_dt=PHYSICS_DT, **px4_options(scenario.vehicle))
+        required = {name: value for name, (value, _) in REQUIRED_PX4.items()}  # as the companion's preflight sets
+        self.model = Px4Model(required, seed=seed, physics_dt=PHYSICS_DT, **px4_options(scenario.vehicle))
         self.model.set_battery(scenario.battery)
         self.ports = ModelPorts(self.model)
         self.pad = PadFrames(world, perceive, values["PDA_FEED_TMO"])
