@@ -9,7 +9,9 @@
 
   Sizing: a 57,600-baud SiK radio carries at most 5,760 B/s. PANODOCK_PERSONS carries 10 persons in
   51 payload bytes (76 bytes on the wire, signed), so 10 persons at 30 Hz use 2,280 B/s (40 %).
-  Message ids 50000-50002 lie in a range that no public dialect uses.
+  PANODOCK_DRONE_FIX carries the drone's position seen by the pad camera in 33 payload bytes (58 on
+  the wire, signed): 1,740 B/s at 30 Hz; the sender gives the persons messages priority within its
+  budget. Message ids 50000-50003 lie in a range that no public dialect uses.
 -->
 <mavlink>
   <include>common.xml</include>
@@ -46,6 +48,15 @@
       <entry value="9" name="PANODOCK_MISSION_STATE_HOLD"><description>Holding: the persons feed is unknown, no descent.</description></entry>
       <entry value="10" name="PANODOCK_MISSION_STATE_PILOT"><description>A pilot took the vehicle out of OFFBOARD: the air unit commands nothing.</description></entry>
       <entry value="11" name="PANODOCK_MISSION_STATE_ABORTED"><description>The air unit gave up (e.g. OFFBOARD refused) and commands nothing.</description></entry>
+    </enum>
+    <enum name="PANODOCK_DRONE_FIX_FLAGS" bitmask="true">
+      <description>How a PANODOCK_DRONE_FIX was made, a bit each.</description>
+      <entry value="1" name="PANODOCK_DRONE_FIX_FLAGS_RANGE_FROM_HEIGHT"><description>Range from the vehicle's height above the pad (its PANODOCK_LANDING_STATE); otherwise from the beacon's apparent size (coarse).</description></entry>
+      <entry value="2" name="PANODOCK_DRONE_FIX_FLAGS_SIZE_MISMATCH"><description>The beacon's apparent size disagrees with the range by more than the size check allows.</description></entry>
+      <entry value="4" name="PANODOCK_DRONE_FIX_FLAGS_NEAR_HORIZON"><description>Seen within 20 degrees of the horizon: the range is sensitive to the height.</description></entry>
+      <entry value="8" name="PANODOCK_DRONE_FIX_FLAGS_CLIPPED"><description>The beacon touches the search region's or the circle's edge: the centre may be biased.</description></entry>
+      <entry value="16" name="PANODOCK_DRONE_FIX_FLAGS_SEARCH_PREDICTED"><description>Found in the region around the predicted position (not a whole-circle search).</description></entry>
+      <entry value="32" name="PANODOCK_DRONE_FIX_FLAGS_SIMULATED"><description>The frame comes from a simulator, not a camera.</description></entry>
     </enum>
   </enums>
   <messages>
@@ -91,6 +102,28 @@
       <field type="uint16_t" name="nearest_person_dm" units="dm">Distance from the landing target to the nearest person (65535 = none or unknown).</field>
       <field type="uint8_t" name="pad_id">Id of the pad the vehicle lands on.</field>
       <field type="uint8_t" name="state" enum="PANODOCK_MISSION_STATE">Mission state.</field>
+    </message>
+    <message id="50003" name="PANODOCK_DRONE_FIX">
+      <description>The drone (its beacon) seen by the pad camera in one processed frame, relative to the pad camera in the pad frame. Sent for a processed frame in which the drone was found, at most at the camera rate. The unit direction lets the receiver intersect the ray with its own height; the position is the ray intersected with the height the pad knows (flags). The covariance is given as three standard deviations and the three correlation coefficients of (north, east, down).</description>
+      <field type="uint32_t" name="time_boot_ms" units="ms">Capture time of the frame on the pad's clock (milliseconds since the pad unit started), the clock TIMESYNC answers with.</field>
+      <field type="int16_t" name="north_cm" units="cm">Beacon position relative to the pad camera, pad-frame north.</field>
+      <field type="int16_t" name="east_cm" units="cm">Beacon position relative to the pad camera, pad-frame east.</field>
+      <field type="int16_t" name="down_cm" units="cm">Beacon position relative to the pad camera, down (negative above the camera).</field>
+      <field type="int16_t" name="dir_north" units="1e-4">Unit direction from the camera to the beacon, north component, times 10000.</field>
+      <field type="int16_t" name="dir_east" units="1e-4">Unit direction, east component, times 10000.</field>
+      <field type="int16_t" name="dir_down" units="1e-4">Unit direction, down component, times 10000 (negative: above the camera).</field>
+      <field type="uint16_t" name="sd_north_mm" units="mm">Standard deviation of north (65535 = unknown).</field>
+      <field type="uint16_t" name="sd_east_mm" units="mm">Standard deviation of east (65535 = unknown).</field>
+      <field type="uint16_t" name="sd_down_mm" units="mm">Standard deviation of down (65535 = unknown).</field>
+      <field type="uint16_t" name="latency_ms" units="ms">Time from frame capture to this message's sending, on the pad.</field>
+      <field type="uint16_t" name="frame_seq">Sequence number of the processed frame (that of its PANODOCK_PERSONS).</field>
+      <field type="int8_t" name="corr_ne" units="1e-2">Correlation coefficient of north and east, times 100.</field>
+      <field type="int8_t" name="corr_nd" units="1e-2">Correlation coefficient of north and down, times 100.</field>
+      <field type="int8_t" name="corr_ed" units="1e-2">Correlation coefficient of east and down, times 100.</field>
+      <field type="uint8_t" name="pad_id">Id of the pad that saw the drone.</field>
+      <field type="uint8_t" name="quality" units="%">How much the detection is trusted (0-100).</field>
+      <field type="uint8_t" name="flags" enum="PANODOCK_DRONE_FIX_FLAGS" display="bitmask">How the fix was made.</field>
+      <field type="uint8_t" name="size_ratio" units="%">Apparent beacon size over the size expected at this range, percent (0 = not measured, 255 = 255 % or more).</field>
     </message>
   </messages>
 </mavlink>

@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 
 from ground.datasets.outlines import Polygon, mask_outline
 
-__all__ = ["PersonLabel", "RenderedFrame", "mask_box", "mask_outline", "normalise_box"]
+__all__ = ["DroneLabel", "PersonLabel", "RenderedFrame", "mask_box", "mask_outline", "normalise_box"]
 NormBox = tuple[float, float, float, float]
 
 
@@ -43,14 +43,38 @@ class PersonLabel:
 
 
 @dataclass(frozen=True)
+class DroneLabel:
+    """What is known about the drone in one frame (scenes with a drone only).
+
+    ``north`` / ``east`` / ``down`` are the beacon's true pad-frame position relative to the
+    camera (metres), ``height_m`` its height above the ground. ``box`` / ``box_full`` are the
+    visible and unoccluded boxes of the whole drone (body, arms, rotors, beacon), normalised
+    ``(cx, cy, w, h)``; ``beacon_pixel`` the true projection of the beacon's centre;
+    ``beacon_visibility`` its visible pixels over its unoccluded pixels.
+    """
+
+    north: float
+    east: float
+    down: float
+    height_m: float
+    box: NormBox | None
+    box_full: NormBox | None
+    beacon_pixel: tuple[float, float]
+    beacon_visibility: float
+    visibility: float
+
+
+@dataclass(frozen=True)
 class RenderedFrame:
-    """One frame: the BGR image, its time and index, and a label for every person in the scene."""
+    """One frame: the BGR image, its time and index, a label for every person in the scene, and
+    the drone's label when the scene has a drone."""
 
     recording_id: str
     index: int
     t: float
     image: NDArray[np.uint8]
     people: tuple[PersonLabel, ...]
+    drone: DroneLabel | None = None
 
 
 def mask_box(mask: NDArray[np.bool_], offset: tuple[int, int] = (0, 0)) -> tuple[float, float, float, float] | None:

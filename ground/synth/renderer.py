@@ -5,6 +5,8 @@ ground distance from the camera) and the quads of one object far to near, back f
 ``cv2.fillConvexPoly`` into a 4-channel image whose fourth channel records which object owns each
 pixel. Right after an object is painted its pixels are its unoccluded mask; at the end of the frame
 what is left of them is its visible mask. Motion blur, sensor noise and the circle's edge follow.
+A scene with a drone (``plan.drone``) has it painted in the same order by
+:class:`ground.synth.drone_draw.DronePainter`; a scene without one renders exactly as before.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ground.synth.backgrounds import render_background
+from ground.synth.drone_draw import DronePainter
 from ground.synth.labels import PersonLabel, RenderedFrame, mask_box, mask_outline, normalise_box
 from ground.synth.mesh import quad_albedo, quad_corners, quad_normals, shade, tessellate
 from ground.synth.people import BodyParts, body_parts
@@ -23,6 +26,7 @@ from ground.synth.scene import RecordingPlan
 
 _SHIFT = 4  # fixed-point bits of polygon vertices
 _PROP_ID = 255
+_DRONE = -10_000  # the drone's entry in the paint order
 
 
 class RecordingRenderer:
@@ -63,6 +67,9 @@ class RecordingRenderer:
             albedo = albedo * rng.uniform(0.85, 1.1, size=albedo.shape[:-1])[..., None]
             polys, colours, _, _ = self._draw_list(prop.parts, albedo, _PROP_ID)
             self._props.append((math.hypot(prop.north, prop.east), polys, colours))
+        self._drone = None if plan.drone is None else DronePainter(
+            plan.drone, cam, plan.scene, gain=self._gain, exposure_s=look.exposure_s, seed=plan.seed,
+            camera_height=plan.camera_height)
 
     # ------------------------------------------------------------------ geometry
     def _draw_list(
@@ -121,10 +128,15 @@ class RecordingRenderer:
             objects.append((math.hypot(track.north[index], track.east[index]), k))
         for j, (dist, _, _) in enumerate(self._props):
             objects.append((dist, -1 - j))
+        if self._drone is not None:
+            objects.append((self._drone.ground_distance(index), _DRONE))
         objects.sort(key=lambda o: -o[0])
         full_count = [0] * len(plan.people)
         full_box: list[tuple[float, float, float, float] | None] = [None] * len(plan.people)
         for _, idx in objects:
+            if idx == _DRONE:
+                self._drone.paint(img4, index, self._draw_list, self._circle)  # type: ignore[union-attr]
+                continue
             if idx < 0:
                 _, polys, colours = self._props[-1 - idx]
                 for poly, colour in zip(polys, colours):
@@ -159,9 +171,12 @@ class RecordingRenderer:
                 visibility=count / full_count[k] if full_count[k] else 0.0,
                 visible_pixels=count,
             ))
+        drone = None
+        if self._drone is not None:
+            drone = self._drone.finish(image, owner, self._circle, index, self._smear)
         self._add_noise(image, index)
         cv2.multiply(image, self._circle3, dst=image)
-        return RenderedFrame(plan.recording_id, index, float(plan.times[index]), image, tuple(labels))
+        return RenderedFrame(plan.recording_id, index, float(plan.times[index]), image, tuple(labels), drone)
 
     def _motion_blur(
         self, image: NDArray[np.uint8], mask: NDArray[np.bool_], offset: tuple[int, int], k: int, index: int
@@ -176,7 +191,12 @@ class RecordingRenderer:
         mid = np.array([track.north[index], track.east[index], plan.camera_height - 0.5 * h])
         step = speed * plan.look.exposure_s * np.array([math.cos(heading), math.sin(heading), 0.0])
         a, b = plan.camera.project(np.stack([mid - step, mid]), frame="pad")
-        d = b - a
+        self._smear(image, mask, offset, b - a)
+
+    def _smear(
+        self, image: NDArray[np.uint8], mask: NDArray[np.bool_], offset: tuple[int, int], d: NDArray[np.float64]
+    ) -> None:
+        """Smear the pixels of ``mask`` (placed at ``offset``) along ``d`` pixels over the background."""
         length = float(np.hypot(*d))
         if length < 1.5:
             return

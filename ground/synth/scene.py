@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ground.synth.backgrounds import IndoorRoom, OutdoorSite, Scene
+from ground.synth.drone import DronePlan
 from ground.synth.paths import Track, WalkArea, random_track
 from ground.synth.people import PersonSpec, random_person
 from ground.synth.props import Prop, random_prop
@@ -50,6 +51,7 @@ class RecordingPlan:
     props: tuple[Prop, ...]
     look: Look
     times: np.ndarray
+    drone: DronePlan | None = None  # drawn only when set (ground.synth.drone_scene)
 
     @property
     def frames(self) -> int:

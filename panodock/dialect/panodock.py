@@ -420,6 +420,24 @@ enums["PANODOCK_MISSION_STATE"][11] = EnumEntry("PANODOCK_MISSION_STATE_ABORTED"
 PANODOCK_MISSION_STATE_ENUM_END = 12
 enums["PANODOCK_MISSION_STATE"][12] = EnumEntry("PANODOCK_MISSION_STATE_ENUM_END", """""")
 
+# PANODOCK_DRONE_FIX_FLAGS
+enums["PANODOCK_DRONE_FIX_FLAGS"] = Enum()
+enums["PANODOCK_DRONE_FIX_FLAGS"].bitmask = True
+PANODOCK_DRONE_FIX_FLAGS_RANGE_FROM_HEIGHT = 1
+enums["PANODOCK_DRONE_FIX_FLAGS"][1] = EnumEntry("PANODOCK_DRONE_FIX_FLAGS_RANGE_FROM_HEIGHT", """Range from the vehicle's height above the pad (its PANODOCK_LANDING_STATE); otherwise from the beacon's apparent size (coarse).""")
+PANODOCK_DRONE_FIX_FLAGS_SIZE_MISMATCH = 2
+enums["PANODOCK_DRONE_FIX_FLAGS"][2] = EnumEntry("PANODOCK_DRONE_FIX_FLAGS_SIZE_MISMATCH", """The beacon's apparent size disagrees with the range by more than the size check allows.""")
+PANODOCK_DRONE_FIX_FLAGS_NEAR_HORIZON = 4
+enums["PANODOCK_DRONE_FIX_FLAGS"][4] = EnumEntry("PANODOCK_DRONE_FIX_FLAGS_NEAR_HORIZON", """Seen within 20 degrees of the horizon: the range is sensitive to the height.""")
+PANODOCK_DRONE_FIX_FLAGS_CLIPPED = 8
+enums["PANODOCK_DRONE_FIX_FLAGS"][8] = EnumEntry("PANODOCK_DRONE_FIX_FLAGS_CLIPPED", """The beacon touches the search region's or the circle's edge: the centre may be biased.""")
+PANODOCK_DRONE_FIX_FLAGS_SEARCH_PREDICTED = 16
+enums["PANODOCK_DRONE_FIX_FLAGS"][16] = EnumEntry("PANODOCK_DRONE_FIX_FLAGS_SEARCH_PREDICTED", """Found in the region around the predicted position (not a whole-circle search).""")
+PANODOCK_DRONE_FIX_FLAGS_SIMULATED = 32
+enums["PANODOCK_DRONE_FIX_FLAGS"][32] = EnumEntry("PANODOCK_DRONE_FIX_FLAGS_SIMULATED", """The frame comes from a simulator, not a camera.""")
+PANODOCK_DRONE_FIX_FLAGS_ENUM_END = 33
+enums["PANODOCK_DRONE_FIX_FLAGS"][33] = EnumEntry("PANODOCK_DRONE_FIX_FLAGS_ENUM_END", """""")
+
 # HL_FAILURE_FLAG
 enums["HL_FAILURE_FLAG"] = Enum()
 enums["HL_FAILURE_FLAG"].bitmask = True
@@ -6381,6 +6399,7 @@ MAVLINK_MSG_ID_UNKNOWN = -2
 MAVLINK_MSG_ID_PANODOCK_PERSONS = 50000
 MAVLINK_MSG_ID_PANODOCK_PAD_STATUS = 50001
 MAVLINK_MSG_ID_PANODOCK_LANDING_STATE = 50002
+MAVLINK_MSG_ID_PANODOCK_DRONE_FIX = 50003
 MAVLINK_MSG_ID_SYS_STATUS = 1
 MAVLINK_MSG_ID_SYSTEM_TIME = 2
 MAVLINK_MSG_ID_PING = 4
@@ -6746,6 +6765,69 @@ class MAVLink_panodock_landing_state_message(MAVLink_message):
 # Define name on the class for backwards compatibility (it is now msgname).
 # Done with setattr to hide the class variable from mypy.
 setattr(MAVLink_panodock_landing_state_message, "name", mavlink_msg_deprecated_name_property())
+
+
+class MAVLink_panodock_drone_fix_message(MAVLink_message):
+    """
+    The drone (its beacon) seen by the pad camera in one processed
+    frame, relative to the pad camera in the pad frame. Sent for a
+    processed frame in which the drone was found, at most at the
+    camera rate. The unit direction lets the receiver intersect the
+    ray with its own height; the position is the ray intersected with
+    the height the pad knows (flags). The covariance is given as three
+    standard deviations and the three correlation coefficients of
+    (north, east, down).
+    """
+
+    id = MAVLINK_MSG_ID_PANODOCK_DRONE_FIX
+    msgname = "PANODOCK_DRONE_FIX"
+    fieldnames = ["time_boot_ms", "north_cm", "east_cm", "down_cm", "dir_north", "dir_east", "dir_down", "sd_north_mm", "sd_east_mm", "sd_down_mm", "latency_ms", "frame_seq", "corr_ne", "corr_nd", "corr_ed", "pad_id", "quality", "flags", "size_ratio"]
+    ordered_fieldnames = ["time_boot_ms", "north_cm", "east_cm", "down_cm", "dir_north", "dir_east", "dir_down", "sd_north_mm", "sd_east_mm", "sd_down_mm", "latency_ms", "frame_seq", "corr_ne", "corr_nd", "corr_ed", "pad_id", "quality", "flags", "size_ratio"]
+    fieldtypes = ["uint32_t", "int16_t", "int16_t", "int16_t", "int16_t", "int16_t", "int16_t", "uint16_t", "uint16_t", "uint16_t", "uint16_t", "uint16_t", "int8_t", "int8_t", "int8_t", "uint8_t", "uint8_t", "uint8_t", "uint8_t"]
+    fielddisplays_by_name: Dict[str, str] = {"flags": "bitmask"}
+    fieldenums_by_name: Dict[str, str] = {"flags": "PANODOCK_DRONE_FIX_FLAGS"}
+    fieldunits_by_name: Dict[str, str] = {"time_boot_ms": "ms", "north_cm": "cm", "east_cm": "cm", "down_cm": "cm", "dir_north": "1e-4", "dir_east": "1e-4", "dir_down": "1e-4", "sd_north_mm": "mm", "sd_east_mm": "mm", "sd_down_mm": "mm", "latency_ms": "ms", "corr_ne": "1e-2", "corr_nd": "1e-2", "corr_ed": "1e-2", "quality": "%", "size_ratio": "%"}
+    native_format = bytearray(b"<IhhhhhhHHHHHbbbBBBB")
+    orders = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18]
+    lengths = [1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1]
+    array_lengths = [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0]
+    crc_extra = 61
+    unpacker = struct.Struct("<IhhhhhhHHHHHbbbBBBB")
+    instance_field = None
+    instance_offset = -1
+
+    def __init__(self, time_boot_ms: int, north_cm: int, east_cm: int, down_cm: int, dir_north: int, dir_east: int, dir_down: int, sd_north_mm: int, sd_east_mm: int, sd_down_mm: int, latency_ms: int, frame_seq: int, corr_ne: int, corr_nd: int, corr_ed: int, pad_id: int, quality: int, flags: int, size_ratio: int):
+        MAVLink_message.__init__(self, MAVLink_panodock_drone_fix_message.id, MAVLink_panodock_drone_fix_message.msgname)
+        self._fieldnames = MAVLink_panodock_drone_fix_message.fieldnames
+        self._instance_field = MAVLink_panodock_drone_fix_message.instance_field
+        self._instance_offset = MAVLink_panodock_drone_fix_message.instance_offset
+        self.time_boot_ms = time_boot_ms
+        self.north_cm = north_cm
+        self.east_cm = east_cm
+        self.down_cm = down_cm
+        self.dir_north = dir_north
+        self.dir_east = dir_east
+        self.dir_down = dir_down
+        self.sd_north_mm = sd_north_mm
+        self.sd_east_mm = sd_east_mm
+        self.sd_down_mm = sd_down_mm
+        self.latency_ms = latency_ms
+        self.frame_seq = frame_seq
+        self.corr_ne = corr_ne
+        self.corr_nd = corr_nd
+        self.corr_ed = corr_ed
+        self.pad_id = pad_id
+        self.quality = quality
+        self.flags = flags
+        self.size_ratio = size_ratio
+
+    def pack(self, mav: "MAVLink", force_mavlink1: bool = False) -> bytes:
+        return self._pack(mav, self.crc_extra, self.unpacker.pack(self.time_boot_ms, self.north_cm, self.east_cm, self.down_cm, self.dir_north, self.dir_east, self.dir_down, self.sd_north_mm, self.sd_east_mm, self.sd_down_mm, self.latency_ms, self.frame_seq, self.corr_ne, self.corr_nd, self.corr_ed, self.pad_id, self.quality, self.flags, self.size_ratio), force_mavlink1=force_mavlink1)
+
+
+# Define name on the class for backwards compatibility (it is now msgname).
+# Done with setattr to hide the class variable from mypy.
+setattr(MAVLink_panodock_drone_fix_message, "name", mavlink_msg_deprecated_name_property())
 
 
 class MAVLink_sys_status_message(MAVLink_message):
@@ -16824,6 +16906,7 @@ mavlink_map: Dict[int, Type[MAVLink_message]] = {
     MAVLINK_MSG_ID_PANODOCK_PERSONS: MAVLink_panodock_persons_message,
     MAVLINK_MSG_ID_PANODOCK_PAD_STATUS: MAVLink_panodock_pad_status_message,
     MAVLINK_MSG_ID_PANODOCK_LANDING_STATE: MAVLink_panodock_landing_state_message,
+    MAVLINK_MSG_ID_PANODOCK_DRONE_FIX: MAVLink_panodock_drone_fix_message,
     MAVLINK_MSG_ID_SYS_STATUS: MAVLink_sys_status_message,
     MAVLINK_MSG_ID_SYSTEM_TIME: MAVLink_system_time_message,
     MAVLINK_MSG_ID_PING: MAVLink_ping_message,
@@ -17567,6 +17650,74 @@ class MAVLink(object):
 
         """
         self.send(self.panodock_landing_state_encode(time_boot_ms, spot_north, spot_east, vehicle_north, vehicle_east, vehicle_down, nearest_person_dm, pad_id, state), force_mavlink1=force_mavlink1)
+
+    def panodock_drone_fix_encode(self, time_boot_ms: int, north_cm: int, east_cm: int, down_cm: int, dir_north: int, dir_east: int, dir_down: int, sd_north_mm: int, sd_east_mm: int, sd_down_mm: int, latency_ms: int, frame_seq: int, corr_ne: int, corr_nd: int, corr_ed: int, pad_id: int, quality: int, flags: int, size_ratio: int) -> MAVLink_panodock_drone_fix_message:
+        """
+        The drone (its beacon) seen by the pad camera in one processed frame,
+        relative to the pad camera in the pad frame. Sent for a
+        processed frame in which the drone was found, at most at the
+        camera rate. The unit direction lets the receiver intersect
+        the ray with its own height; the position is the ray
+        intersected with the height the pad knows (flags). The
+        covariance is given as three standard deviations and the three
+        correlation coefficients of (north, east, down).
+
+        time_boot_ms              : Capture time of the frame on the pad's clock (milliseconds since the pad unit started), the clock TIMESYNC answers with. [ms] (type:uint32_t)
+        north_cm                  : Beacon position relative to the pad camera, pad-frame north. [cm] (type:int16_t)
+        east_cm                   : Beacon position relative to the pad camera, pad-frame east. [cm] (type:int16_t)
+        down_cm                   : Beacon position relative to the pad camera, down (negative above the camera). [cm] (type:int16_t)
+        dir_north                 : Unit direction from the camera to the beacon, north component, times 10000. [1e-4] (type:int16_t)
+        dir_east                  : Unit direction, east component, times 10000. [1e-4] (type:int16_t)
+        dir_down                  : Unit direction, down component, times 10000 (negative: above the camera). [1e-4] (type:int16_t)
+        sd_north_mm               : Standard deviation of north (65535 = unknown). [mm] (type:uint16_t)
+        sd_east_mm                : Standard deviation of east (65535 = unknown). [mm] (type:uint16_t)
+        sd_down_mm                : Standard deviation of down (65535 = unknown). [mm] (type:uint16_t)
+        latency_ms                : Time from frame capture to this message's sending, on the pad. [ms] (type:uint16_t)
+        frame_seq                 : Sequence number of the processed frame (that of its PANODOCK_PERSONS). (type:uint16_t)
+        corr_ne                   : Correlation coefficient of north and east, times 100. [1e-2] (type:int8_t)
+        corr_nd                   : Correlation coefficient of north and down, times 100. [1e-2] (type:int8_t)
+        corr_ed                   : Correlation coefficient of east and down, times 100. [1e-2] (type:int8_t)
+        pad_id                    : Id of the pad that saw the drone. (type:uint8_t)
+        quality                   : How much the detection is trusted (0-100). [%] (type:uint8_t)
+        flags                     : How the fix was made. (type:uint8_t, values:PANODOCK_DRONE_FIX_FLAGS)
+        size_ratio                : Apparent beacon size over the size expected at this range, percent (0 = not measured, 255 = 255 % or more). [%] (type:uint8_t)
+
+        """
+        return MAVLink_panodock_drone_fix_message(time_boot_ms, north_cm, east_cm, down_cm, dir_north, dir_east, dir_down, sd_north_mm, sd_east_mm, sd_down_mm, latency_ms, frame_seq, corr_ne, corr_nd, corr_ed, pad_id, quality, flags, size_ratio)
+
+    def panodock_drone_fix_send(self, time_boot_ms: int, north_cm: int, east_cm: int, down_cm: int, dir_north: int, dir_east: int, dir_down: int, sd_north_mm: int, sd_east_mm: int, sd_down_mm: int, latency_ms: int, frame_seq: int, corr_ne: int, corr_nd: int, corr_ed: int, pad_id: int, quality: int, flags: int, size_ratio: int, force_mavlink1: bool = False) -> None:
+        """
+        The drone (its beacon) seen by the pad camera in one processed frame,
+        relative to the pad camera in the pad frame. Sent for a
+        processed frame in which the drone was found, at most at the
+        camera rate. The unit direction lets the receiver intersect
+        the ray with its own height; the position is the ray
+        intersected with the height the pad knows (flags). The
+        covariance is given as three standard deviations and the three
+        correlation coefficients of (north, east, down).
+
+        time_boot_ms              : Capture time of the frame on the pad's clock (milliseconds since the pad unit started), the clock TIMESYNC answers with. [ms] (type:uint32_t)
+        north_cm                  : Beacon position relative to the pad camera, pad-frame north. [cm] (type:int16_t)
+        east_cm                   : Beacon position relative to the pad camera, pad-frame east. [cm] (type:int16_t)
+        down_cm                   : Beacon position relative to the pad camera, down (negative above the camera). [cm] (type:int16_t)
+        dir_north                 : Unit direction from the camera to the beacon, north component, times 10000. [1e-4] (type:int16_t)
+        dir_east                  : Unit direction, east component, times 10000. [1e-4] (type:int16_t)
+        dir_down                  : Unit direction, down component, times 10000 (negative: above the camera). [1e-4] (type:int16_t)
+        sd_north_mm               : Standard deviation of north (65535 = unknown). [mm] (type:uint16_t)
+        sd_east_mm                : Standard deviation of east (65535 = unknown). [mm] (type:uint16_t)
+        sd_down_mm                : Standard deviation of down (65535 = unknown). [mm] (type:uint16_t)
+        latency_ms                : Time from frame capture to this message's sending, on the pad. [ms] (type:uint16_t)
+        frame_seq                 : Sequence number of the processed frame (that of its PANODOCK_PERSONS). (type:uint16_t)
+        corr_ne                   : Correlation coefficient of north and east, times 100. [1e-2] (type:int8_t)
+        corr_nd                   : Correlation coefficient of north and down, times 100. [1e-2] (type:int8_t)
+        corr_ed                   : Correlation coefficient of east and down, times 100. [1e-2] (type:int8_t)
+        pad_id                    : Id of the pad that saw the drone. (type:uint8_t)
+        quality                   : How much the detection is trusted (0-100). [%] (type:uint8_t)
+        flags                     : How the fix was made. (type:uint8_t, values:PANODOCK_DRONE_FIX_FLAGS)
+        size_ratio                : Apparent beacon size over the size expected at this range, percent (0 = not measured, 255 = 255 % or more). [%] (type:uint8_t)
+
+        """
+        self.send(self.panodock_drone_fix_encode(time_boot_ms, north_cm, east_cm, down_cm, dir_north, dir_east, dir_down, sd_north_mm, sd_east_mm, sd_down_mm, latency_ms, frame_seq, corr_ne, corr_nd, corr_ed, pad_id, quality, flags, size_ratio), force_mavlink1=force_mavlink1)
 
     def sys_status_encode(self, onboard_control_sensors_present: int, onboard_control_sensors_enabled: int, onboard_control_sensors_health: int, load: int, voltage_battery: int, current_battery: int, battery_remaining: int, drop_rate_comm: int, errors_comm: int, errors_count1: int, errors_count2: int, errors_count3: int, errors_count4: int, onboard_control_sensors_present_extended: int = 0, onboard_control_sensors_enabled_extended: int = 0, onboard_control_sensors_health_extended: int = 0) -> MAVLink_sys_status_message:
         """

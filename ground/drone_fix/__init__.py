@@ -1,0 +1,1 @@
+"""The drone seen by the pad camera: its beacon found (``beacon``), located (``locate``), searched for frame by frame (``fixer``); the evaluation on rendered frames apart (``evaluate``, ``eval_cli``)."""

@@ -1,0 +1,135 @@
+"""Finding the drone's beacon in a fisheye frame (pure: an image in, a blob out; numpy and OpenCV).
+
+The beacon is a green LED disc under the drone's body. Seen by a colour camera its core saturates
+and its halo stays green, so a pixel belongs to it when its green exceeds both red and blue by
+``min_excess`` and is at least ``min_green`` bright; the saturated core next to such pixels joins
+them. The sun and its glare are white or warm (no green excess), sky and clouds blue or grey, grass
+green but dark. Connected regions are scored by their peak green, how green they are, and how
+close they lie to the predicted pixel (the caller checks their size against the range); a region touching the search window's edge is flagged,
+since its centre may be biased. The centre is the green-weighted centroid (sub-pixel).
+
+The search runs in a window (:class:`SearchWindow`) around the predicted position, so its cost is
+that of a few thousand pixels, not of the whole frame.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+
+@dataclass(frozen=True)
+class BeaconConfig:
+    """What a beacon pixel and a beacon region look like."""
+
+    min_excess: int = 45  # green over max(red, blue), grey levels
+    min_green: int = 150
+    core_green: int = 235  # a saturated core pixel next to green ones belongs to the beacon
+    min_peak: int = 225  # the region's brightest green: an LED saturates, a shirt rarely does
+    min_area: int = 2
+    max_area: int = 4000
+
+
+@dataclass(frozen=True)
+class SearchWindow:
+    """A square window of the image: centre pixel and half side (pixels)."""
+
+    u: float
+    v: float
+    half: float
+
+    def bounds(self, width: int, height: int) -> tuple[int, int, int, int]:
+        x0 = int(max(0, math.floor(self.u - self.half)))
+        y0 = int(max(0, math.floor(self.v - self.half)))
+        x1 = int(min(width, math.ceil(self.u + self.half)))
+        y1 = int(min(height, math.ceil(self.v + self.half)))
+        return x0, y0, max(x0, x1), max(y0, y1)
+
+
+@dataclass(frozen=True)
+class BeaconBlob:
+    """A beacon candidate: centroid ``(u, v)`` (pixels), area, size and how sure."""
+
+    u: float
+    v: float
+    area: int
+    diameter_px: float  # diameter of the disc with the region's area
+    peak: int
+    excess: float  # mean green excess over the region
+    score: float
+    clipped: bool  # touches the window's edge
+    candidates: int  # regions that passed the tests (1 = unambiguous)
+
+
+def beacon_mask(patch: NDArray[np.uint8], config: BeaconConfig) -> tuple[NDArray[np.uint8], NDArray[np.int16]]:
+    """The beacon pixels (0/1) of a BGR patch, and the green excess of every pixel."""
+    b = patch[..., 0].astype(np.int16)
+    g = patch[..., 1].astype(np.int16)
+    r = patch[..., 2].astype(np.int16)
+    excess = g - np.maximum(r, b)
+    green = (excess >= config.min_excess) & (g >= config.min_green)
+    if not green.any():
+        return green.astype(np.uint8), excess
+    near = cv2.dilate(green.astype(np.uint8), np.ones((3, 3), np.uint8), iterations=2).astype(bool)
+    core = near & (g >= config.core_green)
+    return (green | core).astype(np.uint8), excess
+
+
+def find_beacon(image: NDArray[np.uint8], window: SearchWindow | None, config: BeaconConfig | None = None,
+                *, circle: tuple[float, float, float] | None = None) -> BeaconBlob | None:
+    """The best beacon candidate in ``window`` of ``image`` (the whole image when None); None if none.
+
+    ``circle`` ``(cx, cy, radius)`` keeps candidates inside the fisheye circle.
+    """
+    found = find_beacons(image, window, config, circle=circle)
+    return found[0] if found else None
+
+
+def find_beacons(image: NDArray[np.uint8], window: SearchWindow | None, config: BeaconConfig | None = None,
+                 *, circle: tuple[float, float, float] | None = None) -> list[BeaconBlob]:
+    """Every beacon candidate in ``window``, best first (see :func:`find_beacon`)."""
+    cfg = config or BeaconConfig()
+    h, w = image.shape[:2]
+    if window is None:
+        window = SearchWindow(w / 2.0, h / 2.0, max(w, h) / 2.0 + 1.0)
+    x0, y0, x1, y1 = window.bounds(w, h)
+    if x1 - x0 < 2 or y1 - y0 < 2:
+        return []
+    patch = image[y0:y1, x0:x1]
+    mask, excess = beacon_mask(patch, cfg)
+    if not mask.any():
+        return []
+    count, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    green = patch[..., 1]
+    blobs: list[BeaconBlob] = []
+    for k in range(1, count):
+        area = int(stats[k, cv2.CC_STAT_AREA])
+        if not cfg.min_area <= area <= cfg.max_area:
+            continue
+        bx, by, bw, bh = (int(stats[k, i]) for i in (cv2.CC_STAT_LEFT, cv2.CC_STAT_TOP,
+                                                      cv2.CC_STAT_WIDTH, cv2.CC_STAT_HEIGHT))
+        sel = labels[by:by + bh, bx:bx + bw] == k
+        gk = green[by:by + bh, bx:bx + bw][sel].astype(np.float64)
+        peak = int(gk.max())
+        if peak < cfg.min_peak:
+            continue
+        ys, xs = np.nonzero(sel)
+        weight = gk - cfg.min_green + 1.0
+        weight = np.clip(weight, 1.0, None)
+        u = x0 + bx + float(np.sum((xs + 0.5) * weight) / np.sum(weight))
+        v = y0 + by + float(np.sum((ys + 0.5) * weight) / np.sum(weight))
+        if circle is not None and (u - circle[0]) ** 2 + (v - circle[1]) ** 2 > circle[2] ** 2:
+            continue
+        ex = float(excess[by:by + bh, bx:bx + bw][sel].mean())
+        dist = math.hypot(u - window.u, v - window.v) / max(window.half, 1.0)
+        score = (peak / 255.0) * min(1.0, max(ex, 0.0) / 120.0 + 0.3) * (1.0 - 0.5 * min(dist, 1.0)) \
+            * min(1.0, area / 6.0)
+        clipped = bx == 0 or by == 0 or bx + bw >= x1 - x0 or by + bh >= y1 - y0
+        blobs.append(BeaconBlob(u, v, area, 2.0 * math.sqrt(area / math.pi), peak, ex, score, clipped, 0))
+    blobs.sort(key=lambda b: -b.score)
+    return [BeaconBlob(b.u, b.v, b.area, b.diameter_px, b.peak, b.excess, b.score, b.clipped, len(blobs))
+            for b in blobs]
