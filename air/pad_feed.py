@@ -11,16 +11,24 @@ A frame's age is the time since it arrived, plus its age on the pad when sent (c
 publish), plus its time on the radio. The last is measured with the pad's clock: the feed sends
 TIMESYNC to the pad once a second (``panodock.timesync``); until the pad has answered, the radio's
 part is taken as zero (a pad that never answers is judged as before).
+
+The pad's drone fixes (PANODOCK_DRONE_FIX) come the same way, through the same pad-id and system
+checks; each is decoded (a malformed one is counted and dropped), its capture time mapped to this
+clock through TIMESYNC, and kept for :meth:`PadFeed.take_drone_fixes` (the newest few; the filter
+of :mod:`air.pad_fix` uses them).
 """
 
 from __future__ import annotations
 
 import threading
+from collections import deque
 from dataclasses import dataclass
 
 from air.mission_types import FeedSnapshot, Person
+from air.pad_fix import ReceivedFix
 from panodock.clock import Clock, PeriodicTask, RealClock
 from panodock.dialect import mavlink
+from panodock.drone_fix_codec import decode_fix
 from panodock.link import MavLink
 from panodock.persons_codec import FrameAssembler, PersonsFrame
 from panodock.timesync import PadClock
@@ -28,6 +36,7 @@ from panodock.timesync import PadClock
 TIMESYNC_PERIOD_S = 1.0
 
 STATUS_TIMEOUT_S = 3.0
+DRONE_FIXES_KEPT = 32
 
 
 @dataclass(frozen=True)
@@ -88,6 +97,10 @@ class PadFeed:
         self.frames_received = 0
         self.foreign_pad = 0
         self.foreign_system = 0
+        self.fixes_received = 0
+        self.fixes_malformed = 0
+        self.fixes_foreign = 0  # fixes among foreign_pad / foreign_system
+        self._fixes: deque[ReceivedFix] = deque(maxlen=DRONE_FIXES_KEPT)
         self._frame: PersonsFrame | None = None
         self._frame_at: float | None = None
         self._frame_transit_s = 0.0
@@ -117,13 +130,18 @@ class PadFeed:
                 with self._lock:
                     self.pad_clock.answer(msg.ts1, msg.tc1, now)
             return
-        if kind not in ("PANODOCK_PERSONS", "PANODOCK_PAD_STATUS"):
+        if kind not in ("PANODOCK_PERSONS", "PANODOCK_PAD_STATUS", "PANODOCK_DRONE_FIX"):
             return
         if self.pad_id and msg.pad_id != self.pad_id:
             self.foreign_pad += 1
+            self.fixes_foreign += kind == "PANODOCK_DRONE_FIX"
             return
         if self.pad_sysid and msg.get_srcSystem() != self.pad_sysid:
             self.foreign_system += 1  # signed with the key, but not by our pad's system
+            self.fixes_foreign += kind == "PANODOCK_DRONE_FIX"
+            return
+        if kind == "PANODOCK_DRONE_FIX":
+            self._add_fix(msg, now)
             return
         if kind == "PANODOCK_PAD_STATUS":
             status = PadStatus(now, msg.health, msg.faults, msg.detector_rate_chz / 100.0, msg.latency_ms)
@@ -140,6 +158,25 @@ class PadFeed:
             self._frame, self._frame_at = frame, now
             self._frame_transit_s = self.pad_clock.transit_s(frame.time_boot_ms / 1000.0, now) or 0.0
             self.frames_received += 1
+
+    def _add_fix(self, msg, now: float) -> None:
+        try:
+            fix = decode_fix(msg)
+        except ValueError:
+            self.fixes_malformed += 1
+            return
+        with self._lock:
+            offset = self.pad_clock.offset_s
+            capture = None if offset is None else fix.time_boot_ms / 1000.0 - offset
+            self._fixes.append(ReceivedFix(fix, now, capture))
+            self.fixes_received += 1
+
+    def take_drone_fixes(self) -> list[ReceivedFix]:
+        """The drone fixes received since the last call, oldest first (at most the newest 32)."""
+        with self._lock:
+            fixes = list(self._fixes)
+            self._fixes.clear()
+        return fixes
 
     def ask_pad_time(self, now: float) -> None:
         """Send a TIMESYNC request to the pad (``now`` on this feed's clock)."""

@@ -6,6 +6,10 @@ skips frames (the next frame carries the newest state anyway), sets LINK_SATURAT
 and reports the rate it actually sends at. The status carries the calibration in use (its circle,
 yaw and CRC). :meth:`PadBroadcaster.apply` takes new ``PDG_*`` values while running. Imports no
 torch and no OpenCV.
+
+Drone fixes (:meth:`PadBroadcaster.publish_fix`) have their own rate cap and share the byte budget
+with the persons, which come first: a fix goes out only if the bucket keeps enough for the next
+persons frame (the cost of the last one) after it; otherwise it is skipped and counted.
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ from typing import TYPE_CHECKING
 
 from ground.calibration import Calibration
 from panodock.dialect import mavlink
+from panodock.drone_fix_codec import DroneFix, encode_fix
 from panodock.link import MavLink
 from panodock.persons_codec import PadPerson, PersonsFrame, encode_frame
 from panodock.timesync import timesync_answer
@@ -62,6 +67,12 @@ class PadBroadcaster:
         self.frames_sent = 0
         self.frames_skipped = 0
         self.saturated = False
+        self.fix_rate_hz = max_rate_hz
+        self._fix_tokens = 1.0
+        self._fix_refill: float | None = None
+        self._persons_cost = 0
+        self.fixes_sent = 0
+        self.fixes_skipped = 0
 
     @property
     def budget(self) -> float:
@@ -86,6 +97,7 @@ class PadBroadcaster:
             self.max_rate_hz = settings.pub_rate_hz
             self._set_budget(settings.link_budget)
             self.range_m = settings.range_m
+            self.fix_rate_hz = settings.fix_rate_hz
             if calibration is not None:
                 self.calibration = calibration
 
@@ -97,15 +109,18 @@ class PadBroadcaster:
         signed = self.link.signing is not None and self.link.signing.sign_outgoing
         return sum(len(m.pack(self._sizer)) + (_SIGNATURE if signed else 0) for m in messages)
 
+    def _refill(self, now: float) -> None:
+        if self._last_refill is not None:
+            dt = max(0.0, now - self._last_refill)
+            self._tokens = min(self._bucket_size, self._tokens + dt * self._budget)
+            self._frame_tokens = min(self._frame_burst(), self._frame_tokens + dt * self.max_rate_hz)
+        self._last_refill = now
+
     def publish(self, persons: tuple[PadPerson, ...], *, now: float, capture_time: float,
                 time_boot_ms: int) -> bool:
         """Send one processed frame (``now`` and ``capture_time`` on the pad's clock); False if skipped."""
         with self._lock:
-            if self._last_refill is not None:
-                dt = max(0.0, now - self._last_refill)
-                self._tokens = min(self._bucket_size, self._tokens + dt * self._budget)
-                self._frame_tokens = min(self._frame_burst(), self._frame_tokens + dt * self.max_rate_hz)
-            self._last_refill = now
+            self._refill(now)
             if self._frame_tokens < 1.0:  # over max_rate_hz on average (jitter alone never skips)
                 self.frames_skipped += 1
                 return False
@@ -118,12 +133,34 @@ class PadBroadcaster:
                 self.saturated = True
                 return False
             self._tokens -= cost
+            self._persons_cost = cost
             self._frame_tokens -= 1.0
             self._seq = (self._seq + 1) & 0xFFFF
             self._sent_times.append(now)
             self.frames_sent += 1
         for m in messages:
             self.link.send(m)
+        return True
+
+    def publish_fix(self, fix: DroneFix, *, now: float, capture_time: float) -> bool:
+        """Send one drone fix (``now`` and ``capture_time`` on the pad's clock); False if skipped
+        (over the fix rate, or the persons' share of the budget would suffer)."""
+        with self._lock:
+            self._refill(now)
+            if self._fix_refill is not None:
+                dt = max(0.0, now - self._fix_refill)
+                self._fix_tokens = min(max(1.0, self.fix_rate_hz * _BURST_S), self._fix_tokens + dt * self.fix_rate_hz)
+            self._fix_refill = now
+            msg = encode_fix(fix)
+            msg.latency_ms = min(max(int(round((now - capture_time) * 1000)), 0), 0xFFFF)
+            cost = self._frame_bytes([msg])
+            if self._fix_tokens < 1.0 or self._tokens - cost < self._persons_cost:
+                self.fixes_skipped += 1
+                return False
+            self._fix_tokens -= 1.0
+            self._tokens -= cost
+            self.fixes_sent += 1
+        self.link.send(msg)
         return True
 
     def answer_timesync(self, msg, *, pad_time_s: float) -> bool:

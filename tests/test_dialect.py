@@ -9,6 +9,7 @@ import pytest
 
 from mavlink_dialect.generate import BINDINGS_PATH, MAX_PAYLOAD, generate, payload_sizes
 from panodock.dialect import mavlink
+from panodock.drone_fix_codec import FLAG_RANGE_FROM_HEIGHT, DroneFix, encode_fix
 from panodock.link import MavLink
 from panodock.persons_codec import (FrameAssembler, PadPerson, PersonsFrame, decode_part, encode_frame,
                                     quantize_position)
@@ -23,9 +24,11 @@ def test_checked_in_bindings_match_the_xml(tmp_path):
 
 def test_payloads_fit_mavlink_limit_and_the_radio_budget():
     sizes = payload_sizes()
-    assert set(sizes) == {"PANODOCK_PERSONS", "PANODOCK_PAD_STATUS", "PANODOCK_LANDING_STATE"}
+    assert set(sizes) == {"PANODOCK_PERSONS", "PANODOCK_PAD_STATUS", "PANODOCK_LANDING_STATE",
+                          "PANODOCK_DRONE_FIX"}
     assert all(size <= MAX_PAYLOAD for size in sizes.values())
     assert sizes["PANODOCK_PERSONS"] == 51
+    assert sizes["PANODOCK_DRONE_FIX"] == 33  # 58 bytes signed on the wire: 1,740 B/s at 30 Hz
 
 
 def _pair(port, key=None, sign_rx=True):
@@ -55,7 +58,11 @@ def _all_messages():
     landing = mavlink.MAVLink_panodock_landing_state_message(
         time_boot_ms=99, spot_north=0.5, spot_east=-0.75, vehicle_north=1.0, vehicle_east=2.0,
         vehicle_down=-2.5, nearest_person_dm=12, pad_id=3, state=mavlink.PANODOCK_MISSION_STATE_HOVER)
-    return encode_frame(frame) + [status, landing]
+    fix = encode_fix(DroneFix(
+        time_boot_ms=4_000_000_001, frame_seq=65535, latency_ms=41, pad_id=3, position=(0.42, -0.31, -2.5),
+        covariance=((0.0004, 0.0001, 0.0), (0.0001, 0.0009, 0.0), (0.0, 0.0, 0.0225)),
+        direction=(0.16, -0.12, -0.9798), quality=0.87, flags=FLAG_RANGE_FROM_HEIGHT, size_ratio=1.2))
+    return encode_frame(frame) + [status, landing, fix]
 
 
 @pytest.mark.parametrize("signed", [False, True])

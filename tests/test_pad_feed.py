@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import time
 
+import pytest
+
 from air.pad_feed import PadFeed, PadStatus, judge_feed
 from ground.broadcaster import PadBroadcaster, PadHealth
 from panodock.dialect import mavlink
@@ -108,3 +110,75 @@ def test_rate_cap_lets_jitter_and_a_backlog_through_but_halves_a_doubled_rate():
     sent = sum(_publish_at(pad, doubled))
     assert sent == 300 + 7  # 30 Hz on average plus the initial burst of 0.25 s (7.5 frames)
     assert pad.sent_rate_hz(10.0) == 30.0
+
+
+def _drone_fix(time_boot_ms: int = 1000):
+    from panodock.drone_fix_codec import FLAG_RANGE_FROM_HEIGHT, DroneFix
+
+    return DroneFix(time_boot_ms, 5, 30, 1, (0.2, -0.1, -2.0),
+                    ((0.0004, 0.0, 0.0), (0.0, 0.0004, 0.0), (0.0, 0.0, 0.01)),
+                    (0.0995037, -0.0497519, -0.9938079), 0.9, FLAG_RANGE_FROM_HEIGHT, 1.1)
+
+
+def test_drone_fixes_over_udp_signed_pass_unsigned_and_foreign_system_are_dropped_and_counted(udp_port, key_file):
+    key = load_key(key_file)
+    rx = MavLink(f"udpin:127.0.0.1:{udp_port}", source_system=1, source_component=191, signing=SigningConfig(key))
+    pad = PadBroadcaster(MavLink(f"udpout:127.0.0.1:{udp_port}", source_system=200, source_component=100,
+                                 signing=SigningConfig(key)), pad_id=1, budget_bytes_per_s=5000)
+    unsigned = PadBroadcaster(MavLink(f"udpout:127.0.0.1:{udp_port}", source_system=200, source_component=100),
+                              pad_id=1, budget_bytes_per_s=5000)
+    foreign = PadBroadcaster(MavLink(f"udpout:127.0.0.1:{udp_port}", source_system=201, source_component=100,
+                                     signing=SigningConfig(key)), pad_id=1, budget_bytes_per_s=5000)
+    feed = PadFeed(rx, feed_timeout_s=0.5, pad_id=1, pad_sysid=200)
+    try:
+        now = time.monotonic()
+        assert pad.publish_fix(_drone_fix(), now=now, capture_time=now - 0.03)
+        assert unsigned.publish_fix(_drone_fix(), now=now, capture_time=now)
+        assert foreign.publish_fix(_drone_fix(), now=now, capture_time=now)
+        deadline = time.monotonic() + 2
+        while time.monotonic() < deadline and (feed.fixes_received < 1 or feed.fixes_foreign < 1
+                                               or rx.stats.unsigned_rejected < 1):
+            for msg in rx.poll():
+                feed.handle(msg, time.monotonic())
+            time.sleep(0.005)
+        assert (feed.fixes_received, feed.fixes_foreign, feed.foreign_system, rx.stats.unsigned_rejected) == (1, 1, 1, 1)
+        fixes = feed.take_drone_fixes()
+        assert len(fixes) == 1 and feed.take_drone_fixes() == []
+        got = fixes[0]
+        assert got.fix.position == (0.2, -0.1, -2.0) and got.fix.latency_ms == 30
+        assert got.capture_at is None  # no TIMESYNC answer yet: arrival less the pad's latency
+        assert got.capture_time() == pytest.approx(got.received_at - 0.03)
+    finally:
+        for link in (rx, pad.link, unsigned.link, foreign.link):
+            link.close()
+
+
+def test_drone_fix_capture_time_is_mapped_through_timesync_and_malformed_fixes_are_counted():
+    from panodock.drone_fix_codec import encode_fix
+
+    feed = PadFeed(RecordingLink(), feed_timeout_s=0.5, pad_id=1, pad_sysid=0)
+    feed.ask_pad_time(100.0)  # the pad's clock is 60 s behind ours; answered at once
+    ts1 = feed.link.sent[-1].ts1
+    feed.handle(mavlink.MAVLink_timesync_message(int(40.0 * 1e9), ts1), 100.0)
+    msg = encode_fix(_drone_fix(time_boot_ms=39_900))
+    feed.handle(msg, 100.05)
+    (got,) = feed.take_drone_fixes()
+    assert got.capture_at == pytest.approx(99.9)
+    bad = encode_fix(_drone_fix())
+    bad.dir_north = bad.dir_east = bad.dir_down = 0
+    feed.handle(bad, 100.1)
+    assert feed.fixes_malformed == 1 and feed.take_drone_fixes() == []
+
+
+def test_drone_fixes_yield_to_the_persons_within_the_byte_budget_and_keep_their_rate():
+    link = RecordingLink()
+    pad = PadBroadcaster(link, pad_id=1, budget_bytes_per_s=1e6, max_rate_hz=30.0)
+    pad.fix_rate_hz = 10.0
+    sent = sum(pad.publish_fix(_drone_fix(), now=k / 30.0, capture_time=k / 30.0) for k in range(1, 301))
+    assert sent == 100  # 10 Hz over 10 s
+    tight = PadBroadcaster(RecordingLink(), pad_id=1, budget_bytes_per_s=500.0, max_rate_hz=30.0)  # 125 B bucket
+    ten = tuple(PadPerson(1.0, -1.0, 0.9, k + 1) for k in range(10))
+    assert tight.publish(ten, now=0.0, capture_time=0.0, time_boot_ms=0)  # 63 B: 62 B left
+    assert not tight.publish_fix(_drone_fix(), now=0.0, capture_time=0.0)  # 45 B would leave 17 < 63
+    assert tight.fixes_skipped == 1
+    assert tight.publish_fix(_drone_fix(), now=0.5, capture_time=0.5)  # refilled: 125 - 45 >= 63

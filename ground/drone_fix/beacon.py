@@ -65,18 +65,17 @@ class BeaconBlob:
     candidates: int  # regions that passed the tests (1 = unambiguous)
 
 
-def beacon_mask(patch: NDArray[np.uint8], config: BeaconConfig) -> tuple[NDArray[np.uint8], NDArray[np.int16]]:
-    """The beacon pixels (0/1) of a BGR patch, and the green excess of every pixel."""
-    b = patch[..., 0].astype(np.int16)
-    g = patch[..., 1].astype(np.int16)
-    r = patch[..., 2].astype(np.int16)
-    excess = g - np.maximum(r, b)
-    green = (excess >= config.min_excess) & (g >= config.min_green)
-    if not green.any():
-        return green.astype(np.uint8), excess
-    near = cv2.dilate(green.astype(np.uint8), np.ones((3, 3), np.uint8), iterations=2).astype(bool)
-    core = near & (g >= config.core_green)
-    return (green | core).astype(np.uint8), excess
+def beacon_mask(patch: NDArray[np.uint8], config: BeaconConfig) -> tuple[NDArray[np.uint8], NDArray[np.uint8]]:
+    """The beacon pixels (0/1) of a BGR patch, and the green excess of every pixel (saturated at 0)."""
+    b, g, r = cv2.split(np.ascontiguousarray(patch))
+    excess = cv2.subtract(g, cv2.max(r, b))
+    green = cv2.bitwise_and(cv2.compare(excess, config.min_excess, cv2.CMP_GE),
+                            cv2.compare(g, config.min_green, cv2.CMP_GE))
+    if not cv2.countNonZero(green):
+        return green, excess
+    near = cv2.dilate(green, np.ones((3, 3), np.uint8), iterations=2)
+    core = cv2.bitwise_and(near, cv2.compare(g, config.core_green, cv2.CMP_GE))
+    return cv2.bitwise_or(green, core) // 255, excess
 
 
 def find_beacon(image: NDArray[np.uint8], window: SearchWindow | None, config: BeaconConfig | None = None,
@@ -101,7 +100,7 @@ def find_beacons(image: NDArray[np.uint8], window: SearchWindow | None, config: 
         return []
     patch = image[y0:y1, x0:x1]
     mask, excess = beacon_mask(patch, cfg)
-    if not mask.any():
+    if not cv2.countNonZero(mask):
         return []
     count, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
     green = patch[..., 1]

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ground.broadcaster import PadBroadcaster
+from ground.drone_fix.fixer import DroneFixer
 from ground.calibration import Calibration, read_calibration
 from ground.distance.geometric import HeightPriorEstimator
 from ground.parameters import GROUND_COMPONENT_ID
@@ -116,7 +117,7 @@ def build_pipeline(config: GroundConfig, store: ParamStore, *, clock: Clock | No
     video = AnnotatedVideo(config.video, fps=config.fps or 15.0) if config.video else None
     parts = PipelineParts(source, processor, store, link, broadcaster, mqtt, video, config.trajectory,
                           detector is not None, distance_problem is None, calibration_ok, kind == "oracle",
-                          tuple(problems))
+                          tuple(problems), DroneFixer(settings.fixer_config))
     return GroundPipeline(parts, clock=clock)
 
 

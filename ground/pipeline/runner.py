@@ -7,11 +7,13 @@
      capture time)                    confidence and circle filter)       broadcast, MQTT, status and
                                                                            heartbeat at 1 Hz and on
                                                                            change, parameters, landing
-                                                                           state, video)
+                                                                           state, drone fix, video)
 
 The detect thread always takes the newest frame (older unread ones are replaced and counted); the
 send thread gets every detection result unless it falls four behind (then the oldest is dropped and
-counted). Nothing queues without bound. Every processed frame is broadcast, an empty one too; the
+counted). Nothing queues without bound. The drone fix (:mod:`ground.drone_fix.fixer`) runs on the
+send thread after the persons are sent: a beacon search in a window around where the vehicle's
+PANODOCK_LANDING_STATE puts it, sent as PANODOCK_DRONE_FIX stamped with the frame's capture time. Every processed frame is broadcast, an empty one too; the
 status is judged by :mod:`ground.pipeline.health` from what the threads observe, so a camera that
 stops delivering turns the status unhealthy within the stall timeout even while the capture thread
 is stuck in a read.
@@ -29,6 +31,7 @@ from pathlib import Path
 from typing import Any
 
 from ground.broadcaster import PadBroadcaster, PadHealth
+from ground.drone_fix.fixer import DroneFixer
 from ground.pipeline.annotate import AnnotatedVideo
 from ground.pipeline.health import Observation, RateMeter, judge
 from ground.pipeline.settings import PipelineSettings
@@ -38,6 +41,7 @@ from ground.pipeline.stages import FrameProcessor
 from ground.pipeline.types import CameraFrame, DetectedBox, ProcessedFrame
 from panodock.clock import Clock, RealClock
 from panodock.dialect import mavlink
+from panodock.drone_fix_codec import FLAG_SIMULATED
 from panodock.link import MavLink
 from panodock.params import ParamStore
 from panodock.params.protocol import ParamProtocol
@@ -79,6 +83,7 @@ class PipelineParts:
     calibration_ok: bool = True
     simulated: bool = False
     problems: tuple[str, ...] = ()
+    drone_fixer: DroneFixer | None = None
 
 
 class GroundPipeline:
@@ -166,6 +171,8 @@ class GroundPipeline:
         """Read the ``PDG_*`` parameters again; the stages and the sender each take what they use."""
         self.settings = PipelineSettings.from_store(self.parts.store)
         self.parts.processor.apply(self.settings)
+        if self.parts.drone_fixer is not None:
+            self.parts.drone_fixer.config = self.settings.fixer_config
         if self.parts.broadcaster is not None:
             self.parts.broadcaster.apply(self.settings, calibration=self.parts.processor.calibration)
 
@@ -232,6 +239,7 @@ class GroundPipeline:
         boot_ms = int((done - self._started_at) * 1000)
         if b is not None:
             b.publish(processed.persons, now=done, capture_time=frame.capture_time, time_boot_ms=boot_ms)
+        self._fix_drone(frame)
         sent = self.clock.now()
         self.stats.processed += 1
         self.stats.latencies_s.append(sent - frame.capture_time)
@@ -254,6 +262,16 @@ class GroundPipeline:
         for callback in list(self.on_frame):
             callback(processed)
 
+    def _fix_drone(self, frame: CameraFrame) -> None:
+        fixer, b = self.parts.drone_fixer, self.parts.broadcaster
+        if fixer is None or not self.settings.fix_enabled:
+            return
+        result = fixer.process(frame.image, self.parts.processor.camera, t=frame.capture_time, frame_seq=frame.seq,
+                               time_boot_ms=int((frame.capture_time - self._started_at) * 1000),
+                               pad_id=self.settings.pad_id, flags=FLAG_SIMULATED if self.parts.simulated else 0)
+        if result is not None and b is not None:
+            b.publish_fix(result.fix, now=self.clock.now(), capture_time=frame.capture_time)
+
     def _read_link(self) -> None:
         link = self.parts.link
         if link is None:
@@ -264,6 +282,9 @@ class GroundPipeline:
                 self.parts.broadcaster.answer_timesync(msg, pad_time_s=self.clock.now() - self._started_at)
             elif kind == "PANODOCK_LANDING_STATE":
                 self.landing_state = msg
+                if self.parts.drone_fixer is not None:
+                    self.parts.drone_fixer.observe_vehicle(msg.vehicle_north, msg.vehicle_east, msg.vehicle_down,
+                                                           self.clock.now())
                 if self.parts.mqtt is not None:
                     from ground.mqtt import landing_state_payload
 

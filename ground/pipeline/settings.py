@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ground.drone_fix.fixer import FixerConfig
+from ground.drone_fix.locate import LocateConfig
 from ground.pipeline.health import HealthLimits
 from ground.tracking import TrackerConfig
 from panodock.fisheye import FisheyeCamera
@@ -32,6 +34,11 @@ class PipelineSettings:
     max_latency_s: float
     range_m: float
     signing: bool
+    fix_enabled: bool = True
+    fix_rate_hz: float = 30.0
+    fix_drift_m: float = 3.0
+    beacon_radius_m: float = 0.05
+    beacon_landed_m: float = 0.05
 
     @classmethod
     def from_store(cls, store: ParamStore) -> PipelineSettings:
@@ -45,11 +52,19 @@ class PipelineSettings:
             link_budget=float(v["PDG_LINK_BUDGET"]), track_hold_s=float(v["PDG_TRACK_HOLD"]),
             track_gate_m=float(v["PDG_TRACK_GATE"]), stall_timeout_s=float(v["PDG_STALL_TMO"]),
             min_rate_hz=float(v["PDG_MIN_RATE"]), max_latency_s=float(v["PDG_MAX_LAT"]),
-            range_m=float(v["PDG_RANGE"]), signing=bool(v["PDG_SIGNING"]))
+            range_m=float(v["PDG_RANGE"]), signing=bool(v["PDG_SIGNING"]),
+            fix_enabled=bool(v["PDG_FIX_EN"]), fix_rate_hz=float(v["PDG_FIX_RATE"]),
+            fix_drift_m=float(v["PDG_FIX_DRIFT"]), beacon_radius_m=float(v["PDG_BCN_RADIUS"]),
+            beacon_landed_m=float(v["PDG_BCN_LANDED"]))
 
     @property
     def health_limits(self) -> HealthLimits:
         return HealthLimits(self.stall_timeout_s, self.min_rate_hz, self.max_latency_s)
+
+    @property
+    def fixer_config(self) -> FixerConfig:
+        return FixerConfig(beacon_landed_m=self.beacon_landed_m, drift_m=self.fix_drift_m,
+                           locate=LocateConfig(beacon_radius_m=self.beacon_radius_m))
 
     @property
     def tracker_config(self) -> TrackerConfig:
