@@ -1,4 +1,4 @@
-"""The pad feed: the ground unit's persons and status messages, judged fresh, signed and healthy.
+"""The pad feed: the ground unit's persons, status and drone fixes, judged fresh, signed and healthy.
 
 Runs on its own link (PX4 drops custom dialects, so the pad's messages come over a second radio or
 Wi-Fi, not through PX4). Only complete frames count; pad-frame positions are converted to the

@@ -310,3 +310,50 @@ def test_a_link_budget_change_sizes_the_token_bucket_as_at_construction(udp_port
     sent = _burst(fresh, later)
     assert 0 < sent < 7  # the bytes limit the burst here, not the frame-rate cap (7.5 frames)
     assert _burst(pad, later) == sent
+
+
+def test_the_drone_seen_in_rendered_frames_is_sent_as_a_drone_fix_after_a_landing_state(udp_port):
+    from ground.drone_fix.fixer import DroneFixer
+    from ground.synth.drone_scene import plan_drone_recording
+    from ground.synth.renderer import render_frames
+    from panodock.drone_fix_codec import FLAG_RANGE_FROM_HEIGHT, FLAG_SEARCH_PREDICTED, decode_fix
+
+    plan = plan_drone_recording("p", 21, 4, heights=(2.5, 2.6), kind="indoor", people=(0, 0), size=(320, 320))
+    rendered = render_frames(plan)
+
+    class DroneSource(ScriptedSource):
+        camera = plan.camera
+
+        def read(self):
+            time.sleep(self.period)
+            r = rendered[self.sent % len(rendered)]
+            self.sent += 1
+            return CameraFrame(self.sent, time.monotonic(), r.image, camera=plan.camera)
+
+    rx = Receiver(udp_port)
+    store = ParamStore(GROUND_PARAMS)
+    store.set("PDG_PUB_RATE", 60.0, persist=False)
+    store.set("PDG_CAM_YAW", math.degrees(plan.camera.yaw_rad), persist=False)
+    link = MavLink(f"udpout:127.0.0.1:{udp_port}", source_system=200, source_component=GROUND_COMPONENT_ID,
+                   signing=SigningConfig(KEY))
+    b = PadBroadcaster(link, pad_id=1, budget_bytes_per_s=100000.0, max_rate_hz=60.0)
+    proc = FrameProcessor(None, Fixed(), plan.camera, PersonTracker(), base_camera=plan.camera)
+    pipe = GroundPipeline(PipelineParts(DroneSource(1000, 0.03), proc, store, link, b, drone_fixer=DroneFixer()))
+    truth = rendered[0].drone
+    pipe.start()
+    try:
+        assert rx.wait(lambda: rx.frames)
+        rx.link.send(mavlink.MAVLink_panodock_landing_state_message(
+            1, 0.0, 0.0, truth.north + 1.0, truth.east - 0.5, truth.down + 0.05, 0xFFFF, 1,
+            mavlink.PANODOCK_MISSION_STATE_PRELANDING))
+        fixes = lambda: [m for m in rx.other if m.get_type() == "PANODOCK_DRONE_FIX"
+                         and m.flags & FLAG_RANGE_FROM_HEIGHT]  # before the report: scans, ranged by size
+        assert rx.wait(lambda: len(fixes()) >= 3)
+    finally:
+        pipe.stop()
+        link.close()
+        rx.link.close()
+    fix = decode_fix(fixes()[0])
+    assert fix.flags & FLAG_SEARCH_PREDICTED
+    assert math.hypot(fix.position[0] - truth.north, fix.position[1] - truth.east) < 0.1
+    assert pipe.parts.drone_fixer.stats.found >= 3 and b.fixes_sent >= 3

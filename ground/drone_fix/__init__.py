@@ -1,1 +1,1 @@
-"""The drone seen by the pad camera: its beacon found (``beacon``), located (``locate``), searched for frame by frame (``fixer``); the evaluation on rendered frames apart (``evaluate``, ``eval_cli``)."""
+"""The drone seen by the pad camera: its beacon found, located and searched for frame by frame; the evaluation apart."""

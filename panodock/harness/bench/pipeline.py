@@ -7,7 +7,10 @@ the synthetic frame's labelled people (an untrained network finds nobody, which 
 distance, localization and tracking stages idle). The camera is the synthetic renderer with its
 frames rendered beforehand and played at a rate well above the detector's, so capture costs what
 a camera's DMA does and the detector never waits long for a new frame; every processed frame is
-signed and sent over real UDP.
+signed and sent over real UDP. The drone fix runs as deployed, in its most expensive steady state:
+the vehicle reports itself 3 m above the pad every frame (a PANODOCK_LANDING_STATE) and is never
+seen there, so every frame is searched in the full window around the report
+(``drone_fix_pixels_per_frame``).
 
 ``detector_fps`` is the same ``detect`` call in a tight loop on the same frames and
 ``pipeline_fps`` the frames sent per second by the running pipeline, measured in alternating
@@ -73,6 +76,7 @@ def _raw_for(yolo: Any, frames: list[CameraFrame], seconds: float) -> tuple[int,
 
 def run(args: argparse.Namespace) -> dict[str, Any]:
     from ground.broadcaster import PadBroadcaster
+    from ground.drone_fix.fixer import DroneFixer
     from ground.detector.inference.backends import BackendDetector, OnnxBackend
     from ground.detector.inference.export import export_onnx
     from ground.detector.model.model import build_model
@@ -129,9 +133,11 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
         broadcaster = PadBroadcaster(link, pad_id=1, budget_bytes_per_s=100000.0, max_rate_hz=60.0)
         gated = _GatedNetworkThenLabels(yolo)
         processor = FrameProcessor(gated, load_default_model(), camera, PersonTracker(), base_camera=camera)
-        pipeline = GroundPipeline(PipelineParts(source, processor, store, link, broadcaster))
+        fixer = DroneFixer()
+        pipeline = GroundPipeline(PipelineParts(source, processor, store, link, broadcaster, drone_fixer=fixer))
 
         def on_frame(pf: Any) -> None:
+            fixer.observe_vehicle(0.5, -0.5, -3.0, time.monotonic())  # reported, never seen: searched each frame
             sent.append((pf.capture_time, time.monotonic()))
             persons.append(len(pf.persons))
 
@@ -179,6 +185,8 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
         "frames_replaced": pipeline.stats.replaced,
         "handoff_dropped": pipeline.stats.handoff_dropped,
         "persons_per_frame": float(np.mean(persons)) if persons else 0.0,
+        "drone_fix_searches": fixer.stats.searched,
+        "drone_fix_pixels_per_frame": fixer.stats.searched_pixels / max(fixer.stats.frames, 1),
         "camera_fps": camera_fps,
         "model": "yolov7-tiny (untrained weights)",
         "backend": "onnxruntime-cpu",

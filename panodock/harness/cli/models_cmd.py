@@ -14,7 +14,8 @@ GROUPS = {
                                             "distance": "ground.distance.train_cli"}),
     "eval": ("evaluate a ground-unit model", {"detector": "ground.detector.evaluation.eval_cli",
                                               "distance": "ground.distance.eval_cli",
-                                              "localization": "ground.localization.eval_cli"}),
+                                              "localization": "ground.localization.eval_cli",
+                                              "drone-fix": "ground.drone_fix.eval_cli"}),
     "export": ("export a model for deployment", {"onnx": "ground.detector.inference.export_cli"}),
 }
 
