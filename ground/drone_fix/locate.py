@@ -127,14 +127,14 @@ def locate(camera: FisheyeCamera, u: float, v: float, *, diameter_px: float, cli
 
 
 def _covariance(camera: FisheyeCamera, u: float, v: float, h: float, sd_px: float, sd_h: float) -> NDArray[np.float64]:
-    """First-order covariance of the intersection for pixel and height errors."""
-    step_px, step_h = 0.25, max(1e-3, 0.01 * h)
-    p0 = intersect(camera, u, v, h)
-    jac = np.stack([
-        (intersect(camera, u + step_px, v, h) - intersect(camera, u - step_px, v, h)) / (2 * step_px),
-        (intersect(camera, u, v + step_px, h) - intersect(camera, u, v - step_px, h)) / (2 * step_px),
-        (intersect(camera, u, v, h + step_h) - p0) / step_h,
-    ], axis=1)
+    """First-order covariance of the intersection for pixel and height errors (the rays of four
+    neighbouring pixels, unprojected at once; the height's column is exact)."""
+    step = 0.25
+    rays = camera.unproject(np.array([[u + step, v], [u - step, v], [u, v + step], [u, v - step], [u, v]]),
+                            frame="pad")
+    points = rays * (h / -rays[:, 2:3])
+    jac = np.stack([(points[0] - points[1]) / (2 * step), (points[2] - points[3]) / (2 * step),
+                    rays[4] / -rays[4, 2]], axis=1)
     sigma = np.diag([sd_px**2, sd_px**2, sd_h**2])
     cov = jac @ sigma @ jac.T
     return 0.5 * (cov + cov.T) + np.eye(3) * 1e-6
