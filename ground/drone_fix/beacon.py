@@ -1,12 +1,15 @@
 """Finding the drone's beacon in a fisheye frame (pure: an image in, a blob out; numpy and OpenCV).
 
 The beacon is a green LED disc under the drone's body. Seen by a colour camera its core saturates
-and its halo stays green, so a pixel belongs to it when its green exceeds both red and blue by
-``min_excess`` and is at least ``min_green`` bright; the saturated core next to such pixels joins
+and its halo stays green, so a pixel belongs to it when its green exceeds both red and blue by a
+threshold and is at least ``min_green`` bright; the threshold is the window's mean green excess plus
+a margin, between ``min_excess_floor`` (a sky or a glare veil, where the veil's white washes the
+LED's colour out) and ``min_excess`` (grass); the saturated core next to such pixels joins
 them. The sun and its glare are white or warm (no green excess), sky and clouds blue or grey, grass
 green but dark. Connected regions are scored by their peak green, how green they are, and how
 close they lie to the predicted pixel (the caller checks their size against the range); a region touching the search window's edge is flagged,
-since its centre may be biased. The centre is the green-weighted centroid (sub-pixel).
+since its centre may be biased. The centre is the centroid weighted by brightness and green excess
+(sub-pixel), so the LED's disc counts more than its glow over the sky.
 
 The search runs in a window (:class:`SearchWindow`) around the predicted position, so its cost is
 that of a few thousand pixels, not of the whole frame.
@@ -26,7 +29,9 @@ from numpy.typing import NDArray
 class BeaconConfig:
     """What a beacon pixel and a beacon region look like."""
 
-    min_excess: int = 45  # green over max(red, blue), grey levels
+    min_excess: int = 45  # green over max(red, blue), grey levels, over a green background
+    min_excess_floor: int = 25  # ... and over a background with no green excess (sky, glare)
+    excess_margin: int = 25  # the threshold is the window's mean excess plus this, between the two
     min_green: int = 150
     core_green: int = 235  # a saturated core pixel next to green ones belongs to the beacon
     min_peak: int = 225  # the region's brightest green: an LED saturates, a shirt rarely does
@@ -69,7 +74,8 @@ def beacon_mask(patch: NDArray[np.uint8], config: BeaconConfig) -> tuple[NDArray
     """The beacon pixels (0/1) of a BGR patch, and the green excess of every pixel (saturated at 0)."""
     b, g, r = cv2.split(np.ascontiguousarray(patch))
     excess = cv2.subtract(g, cv2.max(r, b))
-    green = cv2.bitwise_and(cv2.compare(excess, config.min_excess, cv2.CMP_GE),
+    threshold = min(config.min_excess, max(config.min_excess_floor, cv2.mean(excess)[0] + config.excess_margin))
+    green = cv2.bitwise_and(cv2.compare(excess, threshold, cv2.CMP_GE),
                             cv2.compare(g, config.min_green, cv2.CMP_GE))
     if not cv2.countNonZero(green):
         return green, excess
@@ -117,13 +123,13 @@ def find_beacons(image: NDArray[np.uint8], window: SearchWindow | None, config: 
         if peak < cfg.min_peak:
             continue
         ys, xs = np.nonzero(sel)
-        weight = gk - cfg.min_green + 1.0
-        weight = np.clip(weight, 1.0, None)
+        ek = excess[by:by + bh, bx:bx + bw][sel].astype(np.float64)
+        weight = (gk - cfg.min_green + 1.0) * (ek + 1.0)  # the LED's disc is greener than its glow
         u = x0 + bx + float(np.sum((xs + 0.5) * weight) / np.sum(weight))
         v = y0 + by + float(np.sum((ys + 0.5) * weight) / np.sum(weight))
         if circle is not None and (u - circle[0]) ** 2 + (v - circle[1]) ** 2 > circle[2] ** 2:
             continue
-        ex = float(excess[by:by + bh, bx:bx + bw][sel].mean())
+        ex = float(ek.mean())
         dist = math.hypot(u - window.u, v - window.v) / max(window.half, 1.0)
         score = (peak / 255.0) * min(1.0, max(ex, 0.0) / 120.0 + 0.3) * (1.0 - 0.5 * min(dist, 1.0)) \
             * min(1.0, area / 6.0)

@@ -33,7 +33,7 @@ class LocateConfig:
     pixel_sd: float = 0.35  # centroid error floor, pixels
     pixel_sd_per_px: float = 0.08  # plus this much per pixel of beacon diameter (blur, bloom)
     size_low: float = 0.4  # apparent / expected diameter below this: size mismatch
-    size_high: float = 3.0  # (the bloom makes a small beacon look larger)
+    size_high: float = 5.0  # (the bloom makes a small beacon look larger, the more so in glare)
     size_slack_px: float = 2.5
     size_range_sd: float = 0.35  # relative range error of a range from the apparent size
 
