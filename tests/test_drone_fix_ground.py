@@ -105,3 +105,16 @@ def test_fixer_finds_a_drawn_beacon_and_ranges_it_with_the_reported_height():
     second = fixer.process(img, CAM, t=0.1, frame_seq=8, time_boot_ms=100, pad_id=3)
     assert second is not None and second.mode == "tracking"
     assert fixer.stats.found == 2 and fixer.stats.tracked == 1
+
+
+def test_eval_drone_fix_writes_its_table_between_the_markers(tmp_path):
+    from panodock.harness.cli import main
+
+    doc = tmp_path / "drone_fix.md"
+    doc.write_text("# title\n\n<!-- drone-fix-table:begin -->\nold\n<!-- drone-fix-table:end -->\n\ntail\n")
+    assert main(["eval", "drone-fix", "--recordings", "1", "--frames", "2", "--size", "320",
+                 "--markdown", str(doc)]) == 0
+    text = doc.read_text()
+    assert "old" not in text and text.startswith("# title") and text.endswith("tail\n")
+    rows = [line for line in text.splitlines() if line.startswith("| ") and " m | " in line[:10]]
+    assert len(rows) == 15  # five heights, three conditions

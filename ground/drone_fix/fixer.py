@@ -139,7 +139,7 @@ class DroneFixer:
             stats.searched_pixels += camera.width * camera.height
         blobs = find_beacons(image, window, self.config.beacon, circle=(camera.cx, camera.cy, camera.radius))
         height, height_sd = self.height(t)  # always the report: a fix's own range came from it
-        chosen = self._first_consistent(camera, blobs, height, height_sd)
+        chosen = self._first_consistent(camera, blobs, height, height_sd, t)
         if chosen is None:
             if mode == "tracking" and self._last is not None and t - self._last[0] > self.config.track_timeout_s / 2:
                 self._last = None  # lost: fall back to the prediction on the next frame
@@ -159,13 +159,23 @@ class DroneFixer:
         return FixResult(fix, located, blob, mode)
 
     def _first_consistent(self, camera: FisheyeCamera, blobs: list[BeaconBlob], height: float | None,
-                          height_sd: float) -> tuple[BeaconBlob, Located] | None:
-        """The best candidate whose apparent size fits its range when the height is known (a green
-        shirt or a reflection is too large or too small for a beacon there); the best one when not."""
+                          height_sd: float, t: float) -> tuple[BeaconBlob, Located] | None:
+        """The best candidate that fits what the vehicle reports, when it reports: an apparent size
+        that fits the range (a green shirt or a lamp is too large or too small for a beacon there)
+        and a position within the drift margin of the report (the vehicle is not 6 m from where it
+        thinks it is); the best candidate when there is no report."""
+        cfg = self.config
         for blob in blobs:
             located = locate(camera, blob.u, blob.v, diameter_px=blob.diameter_px, clipped=blob.clipped,
-                             height_m=height, height_sd_m=height_sd, config=self.config.locate)
-            if located is None or (height is not None and located.flags & FLAG_SIZE_MISMATCH):
+                             height_m=height, height_sd_m=height_sd, config=cfg.locate)
+            if located is None:
                 continue
+            if height is not None and self._vehicle is not None:
+                if located.flags & FLAG_SIZE_MISMATCH:
+                    continue
+                age = max(0.0, t - self._vehicle[0])
+                off = math.hypot(located.position[0] - self._vehicle[1][0], located.position[1] - self._vehicle[1][1])
+                if off > cfg.drift_m + cfg.max_speed * age:
+                    continue
             return blob, located
         return None
