@@ -129,8 +129,10 @@ def find_beacons(image: NDArray[np.uint8], window: SearchWindow | None, config: 
     if not cv2.countNonZero(mask):
         return []
     blobs: list[BeaconBlob] = []
-    _collect(patch[..., 1], excess, mask, green_px, (x0, y0), (x1 - x0, y1 - y0), window, cfg, circle, blobs,
-             split=True)
+    cx, cy, cw, ch = cv2.boundingRect(mask)  # label only where there is something to label
+    _collect(np.ascontiguousarray(patch[cy:cy + ch, cx:cx + cw, 1]), excess[cy:cy + ch, cx:cx + cw],
+             np.ascontiguousarray(mask[cy:cy + ch, cx:cx + cw]), green_px[cy:cy + ch, cx:cx + cw],
+             (x0 + cx, y0 + cy), (x1 - x0, y1 - y0), window, cfg, circle, blobs, split=True)
     blobs.sort(key=lambda b: -b.score)
     return [BeaconBlob(b.u, b.v, b.area, b.diameter_px, b.peak, b.excess, b.score, b.clipped, len(blobs))
             for b in blobs]
