@@ -65,6 +65,7 @@ class PadBroadcaster:
         self._lock = threading.Lock()
         self._sizer = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
         self.frames_sent = 0
+        self.bytes_sent = 0  # persons messages on the wire (signature included), what the budget counts
         self.frames_skipped = 0
         self.saturated = False
         self.fix_rate_hz = max_rate_hz
@@ -72,6 +73,7 @@ class PadBroadcaster:
         self._fix_refill: float | None = None
         self._persons_cost = 0
         self.fixes_sent = 0
+        self.fix_bytes_sent = 0  # drone fixes on the wire: they share the budget, after the persons
         self.fixes_skipped = 0
 
     @property
@@ -134,6 +136,7 @@ class PadBroadcaster:
                 return False
             self._tokens -= cost
             self._persons_cost = cost
+            self.bytes_sent += cost
             self._frame_tokens -= 1.0
             self._seq = (self._seq + 1) & 0xFFFF
             self._sent_times.append(now)
@@ -159,6 +162,7 @@ class PadBroadcaster:
                 return False
             self._fix_tokens -= 1.0
             self._tokens -= cost
+            self.fix_bytes_sent += cost
             self.fixes_sent += 1
         self.link.send(msg)
         return True

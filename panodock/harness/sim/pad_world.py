@@ -93,6 +93,8 @@ class PadWorld:
             if last is None:
                 self._seekers[person.id] = (t, *person.position(t - start))
                 continue
+            if t >= start + person.seek_after_s + person.seek_for_s:
+                continue  # given up: stands where it is
             t0, n, e = last
             goal = targets[person.seek]
             gap = math.hypot(goal[0] - n, goal[1] - e)
@@ -110,6 +112,8 @@ class PadWorld:
                 out.append((person.id, seeking[1], seeking[2]))
                 continue
             start = self.trigger_time(person.start_on)
+            if person.absent_until_trigger and (start is None or t < start):
+                continue
             north, east = person.position(None if start is None else t - start)
             out.append((person.id, north, east))
         return out
