@@ -1,0 +1,72 @@
+"""The pad camera's drone fixes modelled from the true pose, for loops that render nothing (pure, seeded).
+
+:class:`DroneFixModel` turns the beacon's true position relative to the pad camera (pad frame) into
+the :class:`~panodock.drone_fix_codec.DroneFix` the ground unit would send, with the errors measured
+on rendered frames (``panodock eval drone-fix``, docs/drone_fix.md, held-out seed): the ray off by
+a Rayleigh-distributed angle (median ``ray_median_deg``), a miss now and then, a rare wrong fix
+somewhere within the drift margin, and the range from the height the vehicle reports (its own
+estimate, so PX4's vertical error goes into the position the pad sends, not into the ray).
+Beyond ``max_range_m`` or below ``min_elevation_deg`` the pad sees nothing.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from panodock.drone_fix_codec import FLAG_RANGE_FROM_HEIGHT, FLAG_SEARCH_PREDICTED, FLAG_SIMULATED, DroneFix
+
+
+@dataclass(frozen=True)
+class DroneFixModel:
+    ray_median_deg: float = 0.08  # rendered frames, 1-5 m, all conditions: 0.04-0.12
+    miss_rate: float = 0.04  # 1 - recall (0.875-1.0 by height and light)
+    wrong_rate: float = 0.003  # 8 wrong fixes in 2,800 frames
+    drift_m: float = 3.0
+    min_elevation_deg: float = 10.0
+    max_range_m: float = 12.0
+    latency_ms: int = 30
+    height_sd_m: float = 0.15
+
+    def fix(self, beacon: tuple[float, float, float], reported_height_m: float, *, time_boot_ms: int,
+            frame_seq: int, pad_id: int, rng: np.random.Generator) -> DroneFix | None:
+        """The fix of a frame showing the beacon at ``beacon`` (pad frame, from the camera, metres)
+        when the vehicle reports its beacon ``reported_height_m`` above the camera; None if unseen."""
+        p = np.asarray(beacon, dtype=float)
+        rng_m = float(np.linalg.norm(p))
+        if rng_m <= 0 or rng_m > self.max_range_m or -p[2] / rng_m < math.sin(math.radians(self.min_elevation_deg)):
+            return None
+        if rng.random() < self.miss_rate:
+            return None
+        if rng.random() < self.wrong_rate:
+            a = rng.uniform(-math.pi, math.pi)
+            r = self.drift_m * math.sqrt(rng.random())
+            p = p + np.array([r * math.cos(a), r * math.sin(a), 0.0])
+        d = p / np.linalg.norm(p)
+        d = _tilt(d, math.radians(self.ray_median_deg) / math.sqrt(2 * math.log(2)), rng)
+        h = max(float(reported_height_m), 0.05)
+        pos = d * (h / max(-d[2], 1e-3))
+        slope = math.hypot(d[0], d[1]) / max(-d[2], 1e-3)
+        radial = np.array([d[0], d[1], 0.0]) / max(math.hypot(d[0], d[1]), 1e-9)
+        along = radial * slope + np.array([0.0, 0.0, -1.0])
+        cov = np.outer(along, along) * self.height_sd_m**2 + np.eye(3) * (h * math.radians(self.ray_median_deg)) ** 2
+        return DroneFix(
+            time_boot_ms=int(time_boot_ms), frame_seq=int(frame_seq) & 0xFFFF, latency_ms=self.latency_ms,
+            pad_id=pad_id, position=(float(pos[0]), float(pos[1]), float(pos[2])),
+            covariance=tuple(tuple(float(x) for x in row) for row in cov),
+            direction=(float(d[0]), float(d[1]), float(d[2])), quality=0.9,
+            flags=FLAG_RANGE_FROM_HEIGHT | FLAG_SEARCH_PREDICTED | FLAG_SIMULATED, size_ratio=1.0)
+
+
+def _tilt(d: np.ndarray, sigma_rad: float, rng: np.random.Generator) -> np.ndarray:
+    """``d`` turned by a Rayleigh(``sigma_rad``) angle in a uniformly drawn direction."""
+    ref = np.array([0.0, 0.0, 1.0]) if abs(d[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    u = np.cross(d, ref)
+    u /= np.linalg.norm(u)
+    v = np.cross(d, u)
+    angle = sigma_rad * math.sqrt(-2.0 * math.log(max(1e-12, 1.0 - rng.random())))
+    phi = rng.uniform(-math.pi, math.pi)
+    out = math.cos(angle) * d + math.sin(angle) * (math.cos(phi) * u + math.sin(phi) * v)
+    return out / np.linalg.norm(out)
