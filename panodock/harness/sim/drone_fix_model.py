@@ -23,7 +23,7 @@ from panodock.drone_fix_codec import FLAG_RANGE_FROM_HEIGHT, FLAG_SEARCH_PREDICT
 class DroneFixModel:
     ray_median_deg: float = 0.08  # rendered frames, 1-5 m, all conditions: 0.04-0.12
     miss_rate: float = 0.04  # 1 - recall (0.875-1.0 by height and light)
-    wrong_rate: float = 0.003  # 8 wrong fixes in 2,800 frames
+    wrong_rate: float = 0.003  # 8 wrong fixes in 2,829 frames
     drift_m: float = 3.0
     min_elevation_deg: float = 10.0
     max_range_m: float = 12.0
