@@ -26,8 +26,9 @@ flying when PX4 reports another:
 * COM_LOW_BAT_ACT 2 (Land mode at the critical level): when the battery runs out while people keep
   every landing spot, PX4's failsafe takes over. Return (3, the SITL default) flies home, which is
   the pad, where the people gather, and lands there blind; Land lands where the vehicle waits, at
-  the safe height away from the people it was keeping clear of. (Measured on the realistic world's
-  development seeds: of 17 such runs, 10 became safe and none became unsafe.)"""
+  the safe height away from the people it was keeping clear of. (Measured on 1,000 runs of the
+  realistic world's development seeds: runs with a safety violation 21 with Return, 12 with Land;
+  one run unsafe with Land was safe with Return.)"""
 
 
 def configuration_problems(air: Mapping[str, float | int], px4: Mapping[str, float | int]) -> list[str]:
