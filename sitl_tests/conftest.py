@@ -46,6 +46,23 @@ def px4_pool():
     pool.close()
 
 
+def _keep_flight_log(name, options, result) -> None:
+    """With ``PANODOCK_FLIGHT_LOGS=DIR``, each flight's result, event log and true track as JSON there."""
+    folder = os.environ.get("PANODOCK_FLIGHT_LOGS")
+    if not folder:
+        return
+    import json
+    from pathlib import Path
+
+    path = Path(folder) / f"{name}-seed{options.seed}-{options.perception}-{options.detector}.json"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    track = result.track
+    body = result.to_json() | {"events": result.events,
+                               "track": [[round(t, 2), [round(x, 3) for x in v], s]
+                                         for t, v, s in zip(track.t, track.vehicle, track.state)]}
+    path.write_text(json.dumps(body, default=str, indent=1))
+
+
 @pytest.fixture
 def fly(fcu_url, px4_pool):
     """``fly(name, options)``: the SimResult of the built-in scenario ``name`` with ``options`` (a
@@ -55,8 +72,11 @@ def fly(fcu_url, px4_pool):
 
     def run(name, options):
         if px4_pool is None:
-            return run_scenario(load_scenario(name), options)
-        return px4_pool.submit(name, options).result()
+            result = run_scenario(load_scenario(name), options)
+        else:
+            result = px4_pool.submit(name, options).result()
+        _keep_flight_log(name, options, result)
+        return result
 
     return run
 

@@ -16,7 +16,7 @@ from panodock.harness import px4_differential as diff
 from panodock.harness import px4_sitl
 
 REPORT = Path(__file__).resolve().parents[1] / "docs" / "px4_differential.md"
-INSTANCE = 5  # ports 14545/18575/19415: clear of the instances other tests use
+INSTANCE = 14  # apart from the scenario pool's 11 and 12 and the air-process test's 13
 
 
 def _real_px4_or_skip() -> None:
@@ -38,7 +38,9 @@ def write_report(px4: diff.Timeline, sim: diff.Timeline, rows: list[dict], path:
         "",
         diff.markdown_table(rows),
         f"PX4 ended: {px4.ended}; simulated ended: {sim.ended}. Boot z estimate: PX4 {px4.boot_z_estimate}, "
-        f"simulated {sim.boot_z_estimate}.",
+        f"simulated {sim.boot_z_estimate}. PX4's distance to the ground on the ground (ALTITUDE.bottom_clearance): "
+        f"{'valid' if px4.range_valid_on_ground else 'not valid'} (its land detector's stage times "
+        f"{'as set' if px4.range_valid_on_ground else 'tripled'}); the simulated PX4 flew the same case.",
         "",
     ]
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -48,7 +50,9 @@ def write_report(px4: diff.Timeline, sim: diff.Timeline, rows: list[dict], path:
 def test_simulated_px4_matches_real_px4_sitl() -> None:
     _real_px4_or_skip()
     px4 = diff.fly_real_px4(INSTANCE)
-    sim = diff.fly_simulated_px4(seed=1)
+    # the simulated PX4 flies the land detector's case PX4 was in (its range reading valid on the
+    # ground or not: PX4's height estimate decides, which the simulated one does not model)
+    sim = diff.fly_simulated_px4(seed=1, range_valid_on_ground=bool(px4.range_valid_on_ground))
     rows = diff.compare(px4, sim)
     write_report(px4, sim, rows)
     bad = [r for r in rows if not r["ok"]]

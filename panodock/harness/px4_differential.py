@@ -27,7 +27,7 @@ COMPANION_COMPID = 191
 CLIMB_TO_M = 2.5
 REACHED_M = 2.0  # true height that counts as "climbed" (PX4's estimate is off by up to ~0.6 m at boot)
 HOVER_S = 6.0
-DESCENT_SPEED = 0.7  # m/s, above 1.1 x LNDMC_Z_VEL_MAX (0.5 m/s by default): PX4 sees a commanded descent
+DESCENT_SPEED = 0.7  # m/s, above 1.1 x LNDMC_Z_VEL_MAX (0.25 m/s by default): PX4 sees a commanded descent
 POSITION_MASK = 0b0000_1111_1111_1000  # position only, yaw ignored (3576)
 DESCENT_MASK = 0b0000_1111_1101_1100  # x, y position + vz velocity, yaw ignored (4060)
 Truth = Callable[[], tuple[tuple[float, float, float], tuple[float, float, float]] | None]
@@ -49,6 +49,7 @@ class Timeline:
     ground_contact_s: float | None = None  # true height < 0.05 m, after the descent started
     land_detected_s: float | None = None  # landed_state ON_GROUND after the descent started
     disarmed_s: float | None = None
+    range_valid_on_ground: bool | None = None  # ALTITUDE.bottom_clearance valid from contact to land detected
     boot_z_estimate: float | None = None
     hover_horizontal_error_p95: float | None = None
     hover_vertical_error_max: float | None = None
@@ -76,13 +77,23 @@ class _Client:
         self.main_mode = 0
         self.landed_state = 0
         self.position: tuple[float, float, float] | None = None
+        self.clearance_valid: bool | None = None  # the last ALTITUDE's bottom clearance was a number
         self.target = (1, 1)
 
     def now(self) -> float:
         return time.monotonic() - self.t0
 
     def wait_heartbeat(self, timeout_s: float) -> None:
-        msg = self.conn.wait_heartbeat(timeout=timeout_s)
+        """Until the autopilot's heartbeat; the client's own heartbeat goes out once a second, so a
+        PX4 that answers whoever last sent to it (instances above 9, a ``udpout`` url) hears it."""
+        deadline = time.monotonic() + timeout_s
+        msg = None
+        while msg is None and time.monotonic() < deadline:
+            self.conn.mav.heartbeat_send(mavutil.mavlink.MAV_TYPE_ONBOARD_CONTROLLER,
+                                         mavutil.mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+            msg = self.conn.recv_match(type="HEARTBEAT", blocking=True, timeout=1.0)
+            if msg is not None and msg.get_srcComponent() != 1:
+                msg = None
         if msg is None:
             raise RuntimeError("no heartbeat from the vehicle")
         self.target = (msg.get_srcSystem(), msg.get_srcComponent())
@@ -104,6 +115,8 @@ class _Client:
             self.main_mode = split_custom_mode(msg.custom_mode)[0]
         elif kind == "EXTENDED_SYS_STATE":
             self.landed_state = msg.landed_state
+        elif kind == "ALTITUDE":
+            self.clearance_valid = math.isfinite(msg.bottom_clearance)
         elif kind == "LOCAL_POSITION_NED":
             self.position = (msg.x, msg.y, msg.z)
         elif kind == "COMMAND_ACK":
@@ -133,7 +146,7 @@ def fly_script(url: str, truth: Truth, *, vehicle: str, timeout_s: float = 120.0
     c = _Client(url, truth, tl)
     c.wait_heartbeat(30.0)
     m = mavutil.mavlink
-    for msg_id, hz in ((32, 20.0), (245, 5.0)):
+    for msg_id, hz in ((32, 20.0), (245, 5.0), (141, 10.0)):
         c.command(m.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, 1e6 / hz)
     c.pump(0.5)
     hold = c.position or (0.0, 0.0, 0.0)
@@ -174,14 +187,18 @@ def fly_script(url: str, truth: Truth, *, vehicle: str, timeout_s: float = 120.0
     tl.hover_horizontal_error_p95 = _round(_p95(h_err))
     tl.hover_vertical_error_max = _round(max(v_err) if v_err else None)
     tl.descent_start_s = round(c.now(), 2)
+    clearance: list[bool] = []
     while time.monotonic() < deadline:
         c.setpoint(DESCENT_MASK, (hold[0], hold[1], 0.0), (0.0, 0.0, DESCENT_SPEED))
         c.pump(0.05)
         sample, t = truth(), c.now()
         if tl.ground_contact_s is None and sample is not None and -sample[0][2] < 0.05:
             tl.ground_contact_s = round(t, 2)
+        if tl.ground_contact_s is not None and tl.land_detected_s is None and c.clearance_valid is not None:
+            clearance.append(c.clearance_valid)
         if tl.land_detected_s is None and c.landed_state == LANDED_STATE_ON_GROUND:
             tl.land_detected_s = round(t, 2)
+            tl.range_valid_on_ground = sum(clearance) * 2 > len(clearance) if clearance else None
         if tl.land_detected_s is not None and not c.armed:
             tl.disarmed_s = round(t, 2)
             tl.ended = "disarmed"
@@ -205,7 +222,7 @@ TOLERANCES = {
     "takeoff_detected_after_arm_s": ("abs", 0.6),  # PX4 1.9-2.1 s over runs (spool-up + ramp thrust)
     "reached_climb_after_arm_s": ("rel", 0.3),  # PX4 5.6-6.6 s over runs; estimate error moves it
     "ground_contact_after_descent_s": ("rel", 0.25),  # PX4 ~3.8 s; the boot z offset moves it
-    "land_detected_after_contact_s": ("abs", 1.5),  # PX4 1.5-3.6 s over runs
+    "land_detected_after_contact_s": ("abs", 1.5),  # PX4 3.3-4.9 s (range invalid), 1.0-1.7 s (valid)
     "disarmed_after_land_detected_s": ("abs", 0.6),  # COM_DISARM_LAND 2 s; PX4 shows 2.3-2.9 s
     "hover_horizontal_error_p95": ("abs", 0.3),  # PX4 0.27-0.33 m here (0.4-0.7 m in earlier runs)
     "hover_vertical_error_max": ("abs", 0.6),  # PX4 0.1-0.85 m over runs
@@ -271,7 +288,7 @@ def _cell(value: float | None) -> str:
 
 def fly_real_px4(instance: int = 0) -> Timeline:
     """The script against a fresh PX4 SITL vehicle (started and stopped here), truth from SIH."""
-    from panodock.harness.px4_sitl import TruthFeed, start_instance, stop_instance
+    from panodock.harness.px4_sitl import TruthFeed, kept_logs_folder, start_instance, stop_instance
 
     sitl = start_instance(instance)
     feed = TruthFeed(sitl.truth_port)
@@ -283,11 +300,13 @@ def fly_real_px4(instance: int = 0) -> Timeline:
         return fly_script(sitl.fcu_url, truth, vehicle="px4-sitl")
     finally:
         feed.close()
-        stop_instance(sitl)
+        stop_instance(sitl, keep_logs_in=kept_logs_folder())
 
 
-def fly_simulated_px4(*, seed: int = 0, noise: bool = True) -> Timeline:
-    """The script against the simulated PX4 on a UDP socket, in real time, truth from the model."""
+def fly_simulated_px4(*, seed: int = 0, noise: bool = True, range_valid_on_ground: bool = False) -> Timeline:
+    """The script against the simulated PX4 on a UDP socket, in real time, truth from the model.
+    ``range_valid_on_ground``: the case of PX4's land detector to fly (see :mod:`.px4.land_detector`;
+    which one a PX4 landing is in depends on its height estimate, which is not modelled)."""
     import socket
 
     from panodock.clock import RealClock
@@ -298,7 +317,8 @@ def fly_simulated_px4(*, seed: int = 0, noise: bool = True) -> Timeline:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
     clock = RealClock()
-    model = Px4Model(seed=seed, noise=noise, rc_present=False, boot_time=clock.now())  # SITL has no RC
+    model = Px4Model(seed=seed, noise=noise, rc_present=False, boot_time=clock.now(),  # SITL has no RC
+                     range_valid_on_ground=range_valid_on_ground)
     vehicle = SimulatedPx4(f"udpout:127.0.0.1:{port}", clock=clock, model=model)
     vehicle.start()
     try:

@@ -166,8 +166,20 @@ def _sends_on(port: int, *, timeout_s: float) -> bool:
     return True
 
 
-def stop_instance(sitl: SitlInstance, *, keep_workdir: bool = False, timeout_s: float = 5.0) -> None:
-    """Stop the vehicle's whole process group (TERM, then KILL) and remove its work dir."""
+LOGS_ENV_VAR = "PANODOCK_PX4_LOGS"
+
+
+def kept_logs_folder() -> Path | None:
+    """Where stopped vehicles' flight logs are kept (``$PANODOCK_PX4_LOGS``), or None: not kept."""
+    folder = os.environ.get(LOGS_ENV_VAR)
+    return Path(folder).expanduser() if folder else None
+
+
+def stop_instance(sitl: SitlInstance, *, keep_workdir: bool = False, keep_logs_in: Path | None = None,
+                  timeout_s: float = 5.0) -> None:
+    """Stop the vehicle's whole process group (TERM, then KILL) and remove its work dir; with
+    ``keep_logs_in``, its ULog files and ``px4.log`` are first copied to a folder there named
+    after the work dir."""
     for sig in (signal.SIGTERM, signal.SIGKILL):
         try:
             os.killpg(sitl.pid, sig)
@@ -178,6 +190,12 @@ def stop_instance(sitl: SitlInstance, *, keep_workdir: bool = False, timeout_s: 
             time.sleep(0.05)
         if not _alive(sitl.pid):
             break
+    if keep_logs_in is not None:
+        target = keep_logs_in / sitl.workdir.name
+        target.mkdir(parents=True, exist_ok=True)
+        for path in [sitl.log, *sitl.workdir.glob("rootfs/log/*/*.ulg")]:
+            if path.is_file():
+                shutil.copy2(path, target / path.name)
     if not keep_workdir:
         shutil.rmtree(sitl.workdir, ignore_errors=True)
 

@@ -64,6 +64,9 @@ class Px4Model:
         PX4's land detector rule (default): a landing is detected only while a descent is
         commanded (velocity setpoint down >= 1.1 x LNDMC_Z_VEL_MAX, as AUTO.LAND does) and the
         thrust is low; False: on the ground and slow is enough (the earlier, laxer rule).
+    range_valid_on_ground
+        Whether PX4's distance to the ground stays valid on the ground (SIH's range sensor): False,
+        PX4's usual case, triples the land detector's stage times (see :mod:`.land_detector`).
     """
 
     def __init__(
@@ -80,6 +83,7 @@ class Px4Model:
         rc_present: bool = True,
         home_global: tuple[float, float, float] = DEFAULT_HOME_GLOBAL,
         land_requires_descent: bool = True,
+        range_valid_on_ground: bool = False,
     ) -> None:
         if not 0.0 < physics_dt <= 0.1:
             raise ValueError(f"physics_dt must be in (0, 0.1] s, got {physics_dt}")
@@ -87,7 +91,8 @@ class Px4Model:
             raise ValueError(f"prearm_delay must be >= 0, got {prearm_delay}")
         self._options = dict(seed=seed, noise=noise, wind=wind, prearm_delay=prearm_delay, physics_dt=physics_dt,
                              battery_flight_time_s=battery_flight_time_s, rc_present=rc_present,
-                             home_global=home_global, land_requires_descent=land_requires_descent)
+                             home_global=home_global, land_requires_descent=land_requires_descent,
+                             range_valid_on_ground=range_valid_on_ground)
         self.params = Px4ParamSet(params)
         self.unix_boot_time = time.time()  # SYSTEM_TIME / FLIGHT_INFORMATION (PX4 SITL sends wall time)
         self.flight_uuid = random.Random(f"uuid-{seed}").getrandbits(63)
@@ -99,6 +104,7 @@ class Px4Model:
                                       noise if isinstance(noise, EstimatorNoise) else None)
         self._battery = BatteryModel(flight_time_s=battery_flight_time_s)
         self._land = LandDetector(requires_descent=land_requires_descent)
+        self.range_valid_on_ground = range_valid_on_ground
         self._control = FlightControl()
         self._nav = Px4Navigator(self.mission, self.global_to_local)
         self._thrust = 0.0
@@ -257,6 +263,13 @@ class Px4Model:
         return self._commander.takeoff_at
 
     @property
+    def range_valid(self) -> bool:
+        """PX4's ``dist_bottom_valid``: SIH's range sensor in range (0-100 m) in the air; on the
+        ground as ``range_valid_on_ground``."""
+        return self.range_valid_on_ground if self._body.on_ground else \
+            -self._body.position[2] < self.params["SIH_DISTSNSR_MAX"]
+
+    @property
     def throttle(self) -> float:
         """Collective thrust as a fraction of full thrust (VFR_HUD.throttle)."""
         return min(1.0, self._thrust * self.params["MPC_THR_HOVER"])
@@ -385,5 +398,6 @@ class Px4Model:
             taking_off=self._control.ramp.ramping,
             z_vel_max=p["LNDMC_Z_VEL_MAX"],
             xy_vel_max=p["LNDMC_XY_VEL_MAX"],
+            range_valid=self.range_valid,
         )
         cmdr.update(t, self._snapshot(), was_landed)

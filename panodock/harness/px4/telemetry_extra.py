@@ -108,7 +108,9 @@ def vfr_hud(mav: Any, model: Px4Model, now: float) -> Any:
 def altitude(mav: Any, model: Px4Model, now: float) -> Any:
     z = model.position_ned[2]
     amsl = model.local_to_global(model.position_ned)[2]
-    return mav.altitude_encode(int(now * 1e6), amsl, amsl, -z, model.home_ned[2] - z, math.nan, math.nan)
+    clearance = -model.position_ned[2] if model.range_valid else math.nan  # PX4: dist_bottom if valid
+    terrain = amsl - clearance if model.range_valid else math.nan
+    return mav.altitude_encode(int(now * 1e6), amsl, amsl, -z, model.home_ned[2] - z, terrain, clearance)
 
 
 def attitude_quaternion(mav: Any, model: Px4Model, now: float) -> Any:

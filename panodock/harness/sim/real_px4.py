@@ -197,6 +197,8 @@ def start(instance: int, *, ready_timeout_s: float = 30.0) -> RealPx4:
     except BaseException:
         px4_sitl.stop_instance(sitl)
         raise
+    real.log.append({"t": time.monotonic(), "event": "px4_sitl", "instance": instance,
+                     "workdir": str(sitl.workdir)})
     try:
         problem = at_rest_problem(real.wait_ready(ready_timeout_s))
         if problem is not None:
@@ -210,7 +212,7 @@ def start(instance: int, *, ready_timeout_s: float = 30.0) -> RealPx4:
 
 def stop(real: RealPx4) -> None:
     real.close()
-    px4_sitl.stop_instance(real.sitl)
+    px4_sitl.stop_instance(real.sitl, keep_logs_in=px4_sitl.kept_logs_folder())
 
 
 # -- flights on a pool of instances (the sitl_tests' real-PX4 mode) ---------------------------------
