@@ -23,9 +23,14 @@ FCU_URL = os.environ.get("PANODOCK_FCU_URL") or None
 REAL_PX4 = FCU == "px4-sitl"
 if FCU not in (None, "px4-sitl"):
     raise pytest.UsageError(f"PANODOCK_FCU must be px4-sitl, got {FCU!r}")
-# PX4's true touchdown is off its own estimate by its horizontal error (0.3-0.7 m p95 measured, in
-# PX4_NOTES): on a real PX4 "on the pad / on the spot" is judged within this distance of the truth.
-REAL_PX4_TOUCHDOWN_TOLERANCE_M = 1.0
+# Where a real PX4 truly touches down is off the point the air unit aimed at by PX4's own errors:
+# its horizontal estimate error (0.3-0.9 m measured, PX4_NOTES) plus how far PX4's position hold
+# wanders from the setpoint in its own estimate while it descends. In SIH the heading estimate
+# drifts from the true heading in long hovers (about 0.5 deg/s, up to 35 deg seen in the ULogs), and
+# the rotated position loop then wanders up to 0.75 m from the setpoint: true touchdowns measured
+# up to 1.27 m from the aim. On a real PX4 "on the pad / on the spot" is judged within this
+# distance of the truth (an accuracy expectation: the safety rules are the judge's, unchanged).
+REAL_PX4_TOUCHDOWN_TOLERANCE_M = 1.5
 
 
 @pytest.fixture(scope="session")

@@ -57,6 +57,23 @@ def test_paths_start_on_a_mission_state_and_events_fire_once():
     assert world.pad_sends(4.9) and not world.pad_sends(5.0) and world.pad_sends(7.0)
 
 
+def test_an_event_is_handed_out_its_lead_early_but_never_before_its_trigger():
+    scenario = scenario_from_dict({"name": "x", "events": [
+        {"action": "battery", "start_on": "TAKEOFF", "t": 5, "value": 0.15},
+        {"action": "pilot_mode", "start_on": "TAKEOFF", "t": 5, "value": 2}]})
+    world = PadWorld(scenario)
+    lead = {"battery": 4.0}
+    assert world.due_events(20.0, lead) == []  # TAKEOFF not yet entered
+    world.note_state("TAKEOFF", 10.0)
+    assert world.due_events(10.9, lead) == []
+    assert [e.action for e in world.due_events(11.0, lead)] == ["battery"]  # 4 s before 15 s
+    assert world.due_events(14.9, lead) == [] and [e.action for e in world.due_events(15.0, lead)] == ["pilot_mode"]
+    late = PadWorld(scenario_from_dict({"name": "y", "events": [
+        {"action": "battery", "start_on": "TAKEOFF", "t": 1, "value": 0.15}]}))
+    late.note_state("TAKEOFF", 10.0)
+    assert late.due_events(9.5, lead) == [] and len(late.due_events(10.0, lead)) == 1  # not before the trigger
+
+
 def test_perception_holds_missed_tracks_and_adds_noise_deterministically():
     body = {"name": "x", "people": [{"id": 1, "path": [[0, 3.0, 0.0]]}],
             "perception": {"miss_rate": 1.0, "latency_s": 0.0, "track_hold_s": 0.5}}

@@ -44,6 +44,12 @@ from panodock.harness.sim.scenario import Scenario
 __all__ = ["RESTART_UNITS", "SIM_HOOKS", "Restart", "RunOptions", "free_udp_port", "run_scenario"]
 
 SAMPLE_PERIOD_S = 0.1
+CAMERA_RATE_HZ = 15.0  # frames the camera perception processes per second of world time
+# In real time the shipped network shares this CPU with PX4 and the air unit (55 ms a frame on an
+# idle core, rendering and localization included): at 15 Hz it needed most of a core and, on a
+# loaded machine, its frames reached the air unit older than PDA_FEED_TMO. A ground unit that
+# slow processes fewer frames (it always takes the newest), so in real time it runs at 5 Hz.
+NETWORK_REALTIME_RATE_HZ = 5.0
 SIM_HOOKS = ("battery", "pilot_mode")
 RESTART_UNITS = ("pad", "air")
 
@@ -231,7 +237,8 @@ def _perception(options: RunOptions) -> Perception:
     if options.perception == "camera":
         from panodock.harness.sim.camera import CameraPerception
 
-        return lambda world: CameraPerception(world, seed=options.seed, size=(320, 320), rate_hz=15.0,
+        rate = CAMERA_RATE_HZ if options.lockstep or options.detector == "oracle" else NETWORK_REALTIME_RATE_HZ
+        return lambda world: CameraPerception(world, seed=options.seed, size=(320, 320), rate_hz=rate,
                                               detector=options.detector).perceive
     raise ValueError(f"perception must be 'truth' or 'camera', not {options.perception!r}")
 
@@ -326,7 +333,7 @@ class _Recorder:
                 self.restart_log.append({"unit": spec.unit, "event": "started", "t": round(t, 3)})
 
     def _sample(self, t: float) -> None:
-        for event in self.world.due_events(t):
+        for event in self.world.due_events(t, self.real.event_lead_s if self.real is not None else None):
             if self.real is not None:
                 if event.action == "battery":
                     self.real.set_battery(float(event.value))

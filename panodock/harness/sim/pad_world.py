@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import random
+from collections.abc import Mapping
 
 from panodock.persons_codec import PadPerson
 from panodock.harness.sim.scenario import Scenario, ScenarioEvent
@@ -58,14 +59,17 @@ class PadWorld:
                     return True
         return False
 
-    def due_events(self, t: float) -> list[ScenarioEvent]:
-        """One-shot events (battery, pilot_mode) whose time has come, each returned once."""
+    def due_events(self, t: float, lead_s: Mapping[str, float] | None = None) -> list[ScenarioEvent]:
+        """One-shot events (battery, pilot_mode) whose time has come, each returned once;
+        ``lead_s`` (action -> seconds) hands an action out that much before its time, never before
+        its trigger (what takes that long to show, such as a real PX4's battery report)."""
         due = []
         for index, event in enumerate(self.scenario.events):
             if event.action not in ("battery", "pilot_mode") or index in self._fired:
                 continue
             window = self._window(event)
-            if window is not None and t >= window[0]:
+            lead = (lead_s or {}).get(event.action, 0.0)
+            if window is not None and t + lead >= window[0] and t >= window[0] - event.t:  # trigger first
                 self._fired.add(index)
                 due.append(event)
         return due

@@ -33,6 +33,11 @@ from panodock.px4 import AIRBORNE_LANDED_STATES, LANDED_STATE_UNDEFINED, split_c
 GCS_SYSID, GCS_COMPID = 255, 190  # a ground station (MAV_COMP_ID_MISSIONPLANNER)
 FIRST_INSTANCE = 11
 BATTERY_DRAIN_S = 1.0  # SIM_BAT_DRAIN while the scenario's battery drop happens: about a second
+# PX4's BATTERY_STATUS reaches BAT_LOW_THR (the scenario's value + 0.05) 4.0 s after these PARAM_SETs
+# (measured on PX4 SITL: SIH drains in SIM_BAT_DRAIN, PX4's battery estimate filters the voltage):
+# the scenario's battery event is acted on that much before its time, so PX4 reports it on time.
+BATTERY_REPORT_LAG_S = 4.0
+EVENT_LEAD_S = {"battery": BATTERY_REPORT_LAG_S}
 MANUAL_CONTROL_HZ = 20.0
 PILOT_LEAD_S = 1.0  # the joystick is on the link this long before the pilot switches mode
 
@@ -65,6 +70,8 @@ def at_rest_problem(view: GcsView) -> str | None:
 
 class RealPx4:
     """One running PX4 SITL vehicle with a ground station's link and SIH's ground truth."""
+
+    event_lead_s = EVENT_LEAD_S  # scenario events acted on this long before their time
 
     def __init__(self, sitl: px4_sitl.SitlInstance) -> None:
         self.sitl = sitl
