@@ -11,7 +11,7 @@ import json
 import time
 
 from panodock.harness.sim.closed_loop import RunOptions, run_scenario
-from panodock.harness.sim.real_px4 import FlightPool
+from panodock.harness.sim.real_px4 import TOUCHDOWN_TOLERANCE_M, FlightPool
 from panodock.harness.sim.result import expectation_problems
 from panodock.harness.sim.scenario import builtin_names, load_scenario
 
@@ -35,7 +35,7 @@ def main() -> None:
     for name in names:
         result = futures[name].result()
         real[name] = row(result) | {"expectation_problems": expectation_problems(
-            result, load_scenario(name).expect, pad_tolerance=1.0)}
+            result, load_scenario(name).expect, pad_tolerance=TOUCHDOWN_TOLERANCE_M)}
         print(name, json.dumps(real[name]), flush=True)
     pool.close()
     elapsed = time.monotonic() - t0

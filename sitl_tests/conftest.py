@@ -18,19 +18,15 @@ import os
 
 import pytest
 
+from panodock.harness.sim.real_px4 import TOUCHDOWN_TOLERANCE_M
+
 FCU = os.environ.get("PANODOCK_FCU") or None
 FCU_URL = os.environ.get("PANODOCK_FCU_URL") or None
 REAL_PX4 = FCU == "px4-sitl"
 if FCU not in (None, "px4-sitl"):
     raise pytest.UsageError(f"PANODOCK_FCU must be px4-sitl, got {FCU!r}")
-# Where a real PX4 truly touches down is off the point the air unit aimed at by PX4's own errors:
-# its horizontal estimate error (0.3-0.9 m measured, PX4_NOTES) plus how far PX4's position hold
-# wanders from the setpoint in its own estimate while it descends. In SIH the heading estimate
-# drifts from the true heading in long hovers (about 0.5 deg/s, up to 35 deg seen in the ULogs), and
-# the rotated position loop then wanders up to 0.75 m from the setpoint: true touchdowns measured
-# up to 1.27 m from the aim. On a real PX4 "on the pad / on the spot" is judged within this
-# distance of the truth (an accuracy expectation: the safety rules are the judge's, unchanged).
-REAL_PX4_TOUCHDOWN_TOLERANCE_M = 1.5
+# On a real PX4 "on the pad / on the spot" is judged within this distance of the truth (see there).
+REAL_PX4_TOUCHDOWN_TOLERANCE_M = TOUCHDOWN_TOLERANCE_M
 
 
 @pytest.fixture(scope="session")
