@@ -38,14 +38,15 @@ BATTERY_DRAIN_S = 1.0  # SIM_BAT_DRAIN while the scenario's battery drop happens
 # the scenario's battery event is acted on that much before its time, so PX4 reports it on time.
 BATTERY_REPORT_LAG_S = 4.0
 EVENT_LEAD_S = {"battery": BATTERY_REPORT_LAG_S}
-# Where a real PX4 truly touches down is off the point the air unit aimed at by PX4's own errors:
-# its horizontal estimate error (0.3-0.9 m measured, PX4_NOTES) plus how far PX4's position hold
-# wanders from the setpoint in its own estimate while it descends. In SIH the heading estimate
-# drifts from the true heading in long hovers (about 0.5 deg/s, up to 35 deg seen in the ULogs), and
-# the rotated position loop then wanders up to 0.75 m from the setpoint: true touchdowns measured
-# up to 1.27 m from the aim. "On the pad / on the spot" is judged within this distance of the
-# truth on a real PX4 (an accuracy expectation: the safety rules are the judge's, unchanged).
-TOUCHDOWN_TOLERANCE_M = 1.5
+# Where a real PX4 truly touches down is off the point the air unit aimed at by PX4's own errors,
+# measured in the ULogs of 33 real-PX4 landings of the sitl_tests: its horizontal estimate error
+# (up to 0.95 m) plus how far its position hold wanders from the setpoint in its own estimate while
+# it descends (up to 0.83 m: SIH's heading estimate drifts from the true heading in long hovers,
+# about 0.5 deg/s and up to 35 deg, and its velocity estimate is off by up to 0.5 m/s for seconds).
+# True touchdowns were up to 1.42 m from the aim. On a real PX4 "on the pad / on the spot" is
+# judged within the sum of the two worst cases of the truth (an accuracy expectation: the safety
+# rules are the judge's, unchanged; pad or spot is told apart by the states and the chosen spot).
+TOUCHDOWN_TOLERANCE_M = 1.8
 MANUAL_CONTROL_HZ = 20.0
 PILOT_LEAD_S = 1.0  # the joystick is on the link this long before the pilot switches mode
 
