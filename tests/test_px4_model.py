@@ -406,6 +406,27 @@ def test_land_detector_needs_a_commanded_descent_as_px4s() -> None:
     assert not f.model.armed
 
 
+def test_land_detection_after_contact_as_px4_sitl_in_both_range_cases() -> None:
+    """PX4 triples the stage times while its distance to the ground is not valid (SIH on the ground,
+    usually): landed 3.3-4.9 s after the true contact at 0.7 m/s on PX4 SITL, else 1.0-1.7 s."""
+    def after_contact(range_valid: bool) -> float:
+        f = Flight(Px4Model(noise=False, range_valid_on_ground=range_valid))
+        f.airborne_offboard(2.5)
+        f.mask, f.setpoint, f.velocity = 4060, (0.0, 0.0, 0.0), (0.0, 0.0, 0.7)
+        contact: list[float] = []
+
+        def landed(v: Px4Model) -> bool:
+            if not contact and v.true_position_ned[2] > -0.05:
+                contact.append(f.t)
+            return v.landed
+
+        assert f.run(30.0, until=landed)
+        return f.t - contact[0]
+
+    assert 3.3 <= after_contact(False) <= 4.9
+    assert 1.0 <= after_contact(True) <= 1.7
+
+
 def test_hold_on_the_ground_when_not_detected_landed_lifts_off() -> None:
     f = _land_on(Px4Model(noise=False), POS_ONLY, (0.0, 0.0, 0.5), (0.0, 0.0, 0.0), seconds=6.0)
     assert f.model.true_position_ned[2] == 0.0 and not f.model.landed

@@ -171,3 +171,18 @@ def test_the_scripted_client_leaves_the_process_dialect_alone():
     client = diff._Client("udpin:127.0.0.1:0", lambda: None, diff.Timeline(vehicle="x"))
     client.conn.close()
     assert mavutil.mavlink.__name__ == before == "panodock.dialect.panodock"
+
+
+def test_a_stopped_vehicle_keeps_its_flight_logs_where_asked(tmp_path):
+    """``stop_instance(keep_logs_in=...)`` copies the ULogs and px4.log out before the work dir goes."""
+    import subprocess
+
+    work = tmp_path / "px4-sih.abc"
+    (work / "rootfs" / "log" / "2026-12-15").mkdir(parents=True)
+    (work / "rootfs" / "log" / "2026-12-15" / "07_00_00.ulg").write_bytes(b"ULog")
+    (work / "px4.log").write_text("INFO  [px4] startup\n")
+    proc = subprocess.Popen(["sleep", "30"], start_new_session=True)  # its own process group, as PX4's
+    vehicle = sitl.SitlInstance(pid=proc.pid, instance=11, sys_id=12, workdir=work, log=work / "px4.log")
+    sitl.stop_instance(vehicle, keep_logs_in=tmp_path / "kept")
+    assert proc.wait(timeout=5) != 0 and not work.exists()
+    assert sorted(p.name for p in (tmp_path / "kept" / "px4-sih.abc").iterdir()) == ["07_00_00.ulg", "px4.log"]
