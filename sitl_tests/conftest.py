@@ -18,14 +18,15 @@ import os
 
 import pytest
 
+from panodock.harness.sim.real_px4 import TOUCHDOWN_TOLERANCE_M
+
 FCU = os.environ.get("PANODOCK_FCU") or None
 FCU_URL = os.environ.get("PANODOCK_FCU_URL") or None
 REAL_PX4 = FCU == "px4-sitl"
 if FCU not in (None, "px4-sitl"):
     raise pytest.UsageError(f"PANODOCK_FCU must be px4-sitl, got {FCU!r}")
-# PX4's true touchdown is off its own estimate by its horizontal error (0.3-0.7 m p95 measured, in
-# PX4_NOTES): on a real PX4 "on the pad / on the spot" is judged within this distance of the truth.
-REAL_PX4_TOUCHDOWN_TOLERANCE_M = 1.0
+# On a real PX4 "on the pad / on the spot" is judged within this distance of the truth (see there).
+REAL_PX4_TOUCHDOWN_TOLERANCE_M = TOUCHDOWN_TOLERANCE_M
 
 
 @pytest.fixture(scope="session")
@@ -46,6 +47,23 @@ def px4_pool():
     pool.close()
 
 
+def _keep_flight_log(name, options, result) -> None:
+    """With ``PANODOCK_FLIGHT_LOGS=DIR``, each flight's result, event log and true track as JSON there."""
+    folder = os.environ.get("PANODOCK_FLIGHT_LOGS")
+    if not folder:
+        return
+    import json
+    from pathlib import Path
+
+    path = Path(folder) / f"{name}-seed{options.seed}-{options.perception}-{options.detector}.json"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    track = result.track
+    body = result.to_json() | {"events": result.events,
+                               "track": [[round(t, 2), [round(x, 3) for x in v], s]
+                                         for t, v, s in zip(track.t, track.vehicle, track.state)]}
+    path.write_text(json.dumps(body, default=str, indent=1))
+
+
 @pytest.fixture
 def fly(fcu_url, px4_pool):
     """``fly(name, options)``: the SimResult of the built-in scenario ``name`` with ``options`` (a
@@ -55,8 +73,11 @@ def fly(fcu_url, px4_pool):
 
     def run(name, options):
         if px4_pool is None:
-            return run_scenario(load_scenario(name), options)
-        return px4_pool.submit(name, options).result()
+            result = run_scenario(load_scenario(name), options)
+        else:
+            result = px4_pool.submit(name, options).result()
+        _keep_flight_log(name, options, result)
+        return result
 
     return run
 

@@ -33,6 +33,20 @@ from panodock.px4 import AIRBORNE_LANDED_STATES, LANDED_STATE_UNDEFINED, split_c
 GCS_SYSID, GCS_COMPID = 255, 190  # a ground station (MAV_COMP_ID_MISSIONPLANNER)
 FIRST_INSTANCE = 11
 BATTERY_DRAIN_S = 1.0  # SIM_BAT_DRAIN while the scenario's battery drop happens: about a second
+# PX4's BATTERY_STATUS reaches BAT_LOW_THR (the scenario's value + 0.05) 4.0 s after these PARAM_SETs
+# (measured on PX4 SITL: SIH drains in SIM_BAT_DRAIN, PX4's battery estimate filters the voltage):
+# the scenario's battery event is acted on that much before its time, so PX4 reports it on time.
+BATTERY_REPORT_LAG_S = 4.0
+EVENT_LEAD_S = {"battery": BATTERY_REPORT_LAG_S}
+# Where a real PX4 truly touches down is off the point the air unit aimed at by PX4's own errors,
+# measured in the ULogs of 33 real-PX4 landings of the sitl_tests: its horizontal estimate error
+# (up to 0.95 m) plus how far its position hold wanders from the setpoint in its own estimate while
+# it descends (up to 0.83 m: SIH's heading estimate drifts from the true heading in long hovers,
+# about 0.5 deg/s and up to 35 deg, and its velocity estimate is off by up to 0.5 m/s for seconds).
+# True touchdowns were up to 1.42 m from the aim. On a real PX4 "on the pad / on the spot" is
+# judged within the sum of the two worst cases of the truth (an accuracy expectation: the safety
+# rules are the judge's, unchanged; pad or spot is told apart by the states and the chosen spot).
+TOUCHDOWN_TOLERANCE_M = 1.8
 MANUAL_CONTROL_HZ = 20.0
 PILOT_LEAD_S = 1.0  # the joystick is on the link this long before the pilot switches mode
 
@@ -65,6 +79,8 @@ def at_rest_problem(view: GcsView) -> str | None:
 
 class RealPx4:
     """One running PX4 SITL vehicle with a ground station's link and SIH's ground truth."""
+
+    event_lead_s = EVENT_LEAD_S  # scenario events acted on this long before their time
 
     def __init__(self, sitl: px4_sitl.SitlInstance) -> None:
         self.sitl = sitl
@@ -197,6 +213,8 @@ def start(instance: int, *, ready_timeout_s: float = 30.0) -> RealPx4:
     except BaseException:
         px4_sitl.stop_instance(sitl)
         raise
+    real.log.append({"t": time.monotonic(), "event": "px4_sitl", "instance": instance,
+                     "workdir": str(sitl.workdir)})
     try:
         problem = at_rest_problem(real.wait_ready(ready_timeout_s))
         if problem is not None:
@@ -210,7 +228,7 @@ def start(instance: int, *, ready_timeout_s: float = 30.0) -> RealPx4:
 
 def stop(real: RealPx4) -> None:
     real.close()
-    px4_sitl.stop_instance(real.sitl)
+    px4_sitl.stop_instance(real.sitl, keep_logs_in=px4_sitl.kept_logs_folder())
 
 
 # -- flights on a pool of instances (the sitl_tests' real-PX4 mode) ---------------------------------
