@@ -150,12 +150,7 @@ def run(args: argparse.Namespace) -> int:
     if web_address is not None:
         web = _start_web(pipeline, web_address, args, console)
         if web is None:
-            if gcs is not None:
-                gcs.stop()
-            if pipeline.parts.mqtt is not None:
-                pipeline.parts.mqtt.stop()
-            if pipeline.parts.link is not None:
-                pipeline.parts.link.close()
+            _stop_services(pipeline, gcs, None)
             return 2
     seen = {"persons": 0, "health": None}
     pipeline.on_frame.append(lambda frame: seen.__setitem__("persons", len(frame.persons)))
@@ -192,14 +187,7 @@ def run(args: argparse.Namespace) -> int:
         stats = pipeline.run(duration_s=args.duration, max_frames=args.max_frames, stop_requested=lambda: stop["now"])
     finally:
         ticker.stop()
-        if web is not None:
-            web.stop()
-        if gcs is not None:
-            gcs.stop()
-        if pipeline.parts.mqtt is not None:
-            pipeline.parts.mqtt.stop()
-        if pipeline.parts.link is not None:
-            pipeline.parts.link.close()
+        _stop_services(pipeline, gcs, web)
     summary = stats.as_dict()
     b = pipeline.parts.broadcaster
     if b is not None:
@@ -210,6 +198,15 @@ def run(args: argparse.Namespace) -> int:
 
 
 _HEALTH = {}
+
+
+def _stop_services(pipeline, gcs, web) -> None:
+    """Stop what runs beside the pipeline: the web page, the GCS parameter server, MQTT, the link."""
+    for service in (web, gcs, pipeline.parts.mqtt):
+        if service is not None:
+            service.stop()
+    if pipeline.parts.link is not None:
+        pipeline.parts.link.close()
 
 
 def _start_web(pipeline, address, args: argparse.Namespace, console):

@@ -19,3 +19,14 @@ def key_file(tmp_path: Path) -> Path:
     path.write_text(bytes(range(32)).hex() + "\n")
     os.chmod(path, 0o600)
     return path
+
+
+@pytest.fixture
+def broker(tmp_path: Path):
+    """A real Mosquitto broker of its own on a free port (see tests/test_mqtt.py's Broker)."""
+    from tests.test_mqtt import Broker
+
+    b = Broker(tmp_path)
+    b.start()
+    yield b
+    b.stop()

@@ -69,14 +69,6 @@ class Broker:
             self.proc = None
 
 
-@pytest.fixture
-def broker(tmp_path: Path):
-    b = Broker(tmp_path)
-    b.start()
-    yield b
-    b.stop()
-
-
 class Subscriber:
     """A plain paho client collecting (topic, payload, retain) for ``panodock/#``."""
 

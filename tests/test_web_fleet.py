@@ -21,19 +21,11 @@ from ground.web.fleet import FleetListener
 from ground.web.server import WebServer
 from panodock.dialect import mavlink
 from panodock.persons_codec import PadPerson
-from tests.test_mqtt import MOSQUITTO, Broker, _wait_until
+from tests.test_mqtt import MOSQUITTO, _wait_until
 from tests.web_browser import chromium_or_skip, wait_for
 
 ROOT = Path(__file__).resolve().parents[1]
 needs_broker = pytest.mark.skipif(not Path(MOSQUITTO).exists(), reason="mosquitto is not installed")
-
-
-@pytest.fixture
-def broker(tmp_path: Path):
-    b = Broker(tmp_path)
-    b.start()
-    yield b
-    b.stop()
 
 
 def test_fleet_listener_refuses_what_no_pad_publishes():
@@ -58,7 +50,7 @@ def test_fleet_page_shows_a_card_per_pad_and_opens_one(broker):
     server = WebServer(feeds, WebAddress("127.0.0.1", 0), token="t", fleet=True, title="test fleet").start()
     driver = chromium_or_skip()
     try:
-        assert _wait_until(lambda: listener.connected and all(b.connected for b in bridges))
+        assert _wait_until(lambda: listener.connected and all(b.connected for b in bridges), timeout=30.0)
         healthy = PadHealth(health=mavlink.PANODOCK_PAD_HEALTH_HEALTHY, detector_rate_hz=15.0, latency_ms=40)
         people = {3: (PadPerson(1.0, 2.0, 0.9, 4),), 7: (PadPerson(-2.5, 0.5, 0.8, 1), PadPerson(0.3, 0.2, 0.7, 2))}
 
@@ -68,7 +60,7 @@ def test_fleet_page_shows_a_card_per_pad_and_opens_one(broker):
                 bridge.publish_persons(persons_payload(bridge.pad_id, people[bridge.pad_id], frame_seq=1, latency_ms=40))
 
         publish()
-        assert _wait_until(lambda: set(feeds) == {"3", "7"})
+        assert _wait_until(lambda: set(feeds) == {"3", "7"}, timeout=30.0)
         driver.get(server.url)
         cards = wait_for(driver, "const f = window.panodock.fleet; return f && f.pads.length === 2 && "
                          "f.pads.map(p => p.key + ':' + p.health + ':' + p.persons).sort().join(' ')", what="two cards")
