@@ -48,12 +48,13 @@ def main() -> None:
         t = "–" if r["touchdown_t"] is None else f"{r['touchdown_t']:.0f} s"
         return f"{r['outcome']} | {err} | {t} | {len(r['violations'])}"
 
-    print("| scenario | expected | real PX4: outcome | error | touchdown at | violations | simulated PX4: outcome "
-          "| error | touchdown at | violations |")
+    print("| scenario | expected | real PX4 | error | touchdown | violations | simulated PX4 | error | touchdown "
+          "| violations |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     for name in names:
         print(f"| {name} | {load_scenario(name).expect.get('outcome')} | {cell(real[name])} | {cell(simulated[name])} |")
-    print(f"elapsed {elapsed:.0f} s")
+    print(f"elapsed {elapsed:.0f} s; real-PX4 expectation problems: "
+          + json.dumps({name: r["expectation_problems"] for name, r in real.items() if r["expectation_problems"]}))
 
 
 if __name__ == "__main__":
