@@ -13,9 +13,10 @@ PRELANDING
     zone clear (known feed) for ``clear_dwell_s`` in this state: LANDING on the pad.
 RETREAT / HOVER
     Fly to Xc + ``retreat_offset`` at the safe height (after a vertical climb to it when coming out
-    of a descent); HOVER on arrival. The hover timer counts the time hovering at the retreat point,
-    as the paper's danger counter does (it counts detections while the vehicle hovers and waits
-    there): it starts on arrival (HOVER), not while flying there. Zone clear for
+    of a descent); HOVER on arrival (or after 2 s within 1 m of it: PX4's hold wanders). The hover
+    timer counts the time hovering at the retreat point, as the paper's danger counter does (it
+    counts detections while the vehicle hovers and waits there): it starts on arrival (HOVER), not
+    while flying there. Zone clear for
     ``clear_dwell_s``: PRELANDING. Someone in the zone (known feed) and the timer past
     ``hover_timeout_s`` or the battery low: EMERGENCY_LANDING. An unknown feed keeps it hovering
     (the timer runs; the emergency waits for a known feed).
@@ -72,10 +73,15 @@ from air.flight import Flight
 from air.landing_spot import LandingSpots, Solver
 from air.mission_log import r3, r3p
 from air.mission_types import CommandKind, FeedSnapshot, Point3, Setpoint, State, VehicleSnapshot
-from air.pad_geometry import nearest_first
+from air.pad_geometry import horizontal_distance, nearest_first
 from air.state_plan import StatePlan
 from air.zone_watch import ZoneWatch, zone_data
 
+# PX4's position hold wanders from its setpoint: on PX4 SITL up to 0.9 m in its own estimate for
+# many seconds (its heading estimate drifting in the hover), so PDA_WP_RADIUS may never be met. The
+# retreat point also counts as reached after SETTLE_S within SETTLE_RADIUS_M of it: hovering there.
+SETTLE_RADIUS_M = 1.0
+SETTLE_S = 2.0
 
 
 class LandingZone:
@@ -90,6 +96,7 @@ class LandingZone:
         self.spots = LandingSpots(flight.config, flight.log, flight.geometry, solver)
         self._clear = Dwell(self._config.clear_dwell_s)
         self._hover = Dwell(self._config.hover_timeout_s, strict=True)
+        self._settle = Dwell(SETTLE_S)
         self._climb_leg: Point3 | None = None
         self._hover_point: Point3 | None = None
         self._replans = 0
@@ -165,10 +172,20 @@ class LandingZone:
         self._flight.hold(point, reason, cause, {**data, "hold_point": r3p(point), "resume": resume.value},
                           resume=resume)
 
+    def _at_retreat_point(self, vehicle: VehicleSnapshot, t: float) -> bool:
+        """Within PDA_WP_RADIUS / PDA_WP_VRAD of it, or settled near it (:data:`SETTLE_RADIUS_M`)."""
+        assert vehicle.position is not None
+        point = self._retreat_point(vehicle)
+        near = (horizontal_distance(vehicle.position, point) <= SETTLE_RADIUS_M
+                and abs(vehicle.position[2] - point[2]) <= self._config.waypoint_vradius)
+        settled = self._settle.enough(self._settle.hold(near, t))
+        return self._geometry.reached(vehicle, point) or settled
+
     def _enter_retreat(self, vehicle: VehicleSnapshot, reason: str, cause: str, data: dict[str, Any],
                        *, climb: bool = False) -> None:
         self._log.go(State.RETREAT, reason, cause, {**data, "retreat_point": r3p(self._retreat_point(vehicle))})
         self._hover.stop()  # the hover timer starts at the retreat point (HOVER); banked time is kept
+        self._settle.stop()
         if climb:
             self._climb_leg = self._geometry.safe_altitude(vehicle)
 
@@ -243,8 +260,7 @@ class LandingZone:
     def _logic_hover(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> None:
         cfg, t = self._config, self._log.t
         self._climbed(vehicle)
-        if (self._log.state is State.RETREAT and self._climb_leg is None
-                and self._geometry.reached(vehicle, self._retreat_point(vehicle))):
+        if self._log.state is State.RETREAT and self._climb_leg is None and self._at_retreat_point(vehicle, t):
             self._hover.start(t)
             self._log.go(State.HOVER, f"at the retreat point: hovering ({self._hover.banked:.2f} s hovered before "
                          "in this approach)", "retreat_reached",

@@ -155,6 +155,28 @@ def test_retreat_then_hover_then_resume_after_the_dwell() -> None:
     assert d.events[0].reason == "zone clear for 1.00 s: resuming pre-landing" and d.events[0].data["timer_s"] == 2.25
 
 
+def test_a_wandering_hold_near_the_retreat_point_counts_as_there_after_two_seconds() -> None:
+    """PX4's hold may circle 0.5-0.9 m from its setpoint for many seconds (PX4 SITL): within 1 m of
+    the retreat point for 2 s is hovering there; 1.2 m away is not."""
+    m = Mission(config())
+    rig = to_prelanding(m)
+    rig.step(2.25, people((1.0, 0.0)))
+    assert m.state is State.RETREAT
+    near = (RETREAT_PT[0] + 0.7, RETREAT_PT[1], RETREAT_PT[2])
+    far = (RETREAT_PT[0] + 1.2, RETREAT_PT[1], RETREAT_PT[2])
+    for k in range(8):
+        rig.step(2.5 + 0.25 * k, people((1.0, 0.0)), pos=near)
+    assert m.state is State.RETREAT  # 1.75 s near
+    d = rig.step(4.5, people((1.0, 0.0)), pos=near)
+    assert m.state is State.HOVER and d.events[0].reason.startswith("at the retreat point: hovering")
+    m2 = Mission(config())
+    rig2 = to_prelanding(m2)
+    rig2.step(2.25, people((1.0, 0.0)))
+    for k in range(20):
+        rig2.step(2.5 + 0.25 * k, people((1.0, 0.0)), pos=far)
+    assert m2.state is State.RETREAT
+
+
 def test_hover_timeout_starts_the_emergency_landing() -> None:
     solver = FakeSolver(ok(-1.0, 0.0))
     m = Mission(config(), solver=solver)
