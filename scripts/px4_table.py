@@ -11,7 +11,7 @@ import json
 import time
 
 from panodock.harness.sim.closed_loop import RunOptions, run_scenario
-from panodock.harness.sim.real_px4 import TOUCHDOWN_TOLERANCE_M, FlightPool
+from panodock.harness.sim.real_px4 import TOUCHDOWN_TOLERANCE_M, FlightPool, run_before_batch_work
 from panodock.harness.sim.result import expectation_problems
 from panodock.harness.sim.scenario import builtin_names, load_scenario
 
@@ -27,6 +27,7 @@ def main() -> None:
     parser.add_argument("--json", default=None)
     args = parser.parse_args()
     names = builtin_names()
+    run_before_batch_work()
     t0 = time.monotonic()
     pool = FlightPool()
     futures = {name: pool.submit(name, RunOptions(seed=1)) for name in names}

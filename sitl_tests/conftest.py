@@ -35,8 +35,19 @@ def fcu_url() -> str | None:
     return "px4-sitl" if REAL_PX4 else FCU_URL
 
 
+@pytest.fixture(scope="session", autouse=True)
+def real_time_priority():
+    """Real PX4 flies in real time: this process and its children (PX4, the flight workers, the
+    air-unit process) run before batch work where allowed (see real_px4.run_before_batch_work)."""
+    if REAL_PX4:
+        from panodock.harness.sim.real_px4 import run_before_batch_work
+
+        run_before_batch_work()
+    yield
+
+
 @pytest.fixture(scope="session")
-def px4_pool():
+def px4_pool(real_time_priority):
     if not REAL_PX4:
         yield None
         return

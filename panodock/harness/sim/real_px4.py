@@ -51,6 +51,28 @@ MANUAL_CONTROL_HZ = 20.0
 PILOT_LEAD_S = 1.0  # the joystick is on the link this long before the pilot switches mode
 
 
+# Real-time flights on a machine shared with batch work: on a vehicle PX4, the air unit and the
+# ground unit each have their own processor; here they and SIH share two cores with whatever else
+# runs. With 9-15 runnable batch processes the flight processes were starved for 1-2 s at a time
+# (PX4's offboard-loss failsafe fired, pad frames went stale in the air unit's own queue), so the
+# flights run at a higher priority than batch work where the system allows it.
+FLIGHT_NICENESS = -10
+
+
+def run_before_batch_work(niceness: int = FLIGHT_NICENESS) -> int | None:
+    """Raise this process's priority (and so its children's: PX4, the flight workers, an air-unit
+    process) to ``niceness`` when allowed; the niceness now, or None when the system refused."""
+    import os
+
+    current = os.nice(0)
+    if current <= niceness:
+        return current
+    try:
+        return os.nice(niceness - current)
+    except PermissionError:
+        return None
+
+
 class Px4NotAtRest(CliError):
     """The PX4 to be flown is armed or in the air: never flown from."""
 
