@@ -223,7 +223,9 @@ TOLERANCES = {
     "reached_climb_after_arm_s": ("rel", 0.3),  # PX4 5.6-6.6 s over runs; estimate error moves it
     "ground_contact_after_descent_s": ("rel", 0.25),  # PX4 ~3.8 s; the boot z offset moves it
     "land_detected_after_contact_s": ("abs", 1.5),  # PX4 3.3-4.9 s (range invalid), 1.0-1.7 s (valid)
-    "disarmed_after_land_detected_s": ("abs", 0.6),  # COM_DISARM_LAND 2 s; PX4 shows 2.3-2.9 s
+    # COM_DISARM_LAND 2 s; the disarm is seen in the 1 Hz HEARTBEAT of each vehicle, up to 1 s late
+    # on either (PX4 2.0-2.6 s, simulated 2.0-2.8 s over runs)
+    "disarmed_after_land_detected_s": ("abs", 1.0),
     "hover_horizontal_error_p95": ("abs", 0.3),  # PX4 0.27-0.33 m here (0.4-0.7 m in earlier runs)
     "hover_vertical_error_max": ("abs", 0.6),  # PX4 0.1-0.85 m over runs
 }

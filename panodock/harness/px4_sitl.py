@@ -144,11 +144,26 @@ def start_instance(instance: int = 0, *, root: Path | None = None, timeout_s: fl
     fields = parse_start_line(done.stdout.strip().splitlines()[-1])
     sitl = SitlInstance(pid=int(fields["pid"]), instance=int(fields["instance"]), sys_id=int(fields["sys_id"]),
                         workdir=Path(fields["workdir"]), log=Path(fields["log"]))
+    share_priority(sitl.pid)
     if not own_port and not _sends_on(sitl.truth_port, timeout_s=min(30.0, timeout_s)):
         stop_instance(sitl, keep_workdir=True)
         raise RuntimeError(f"PX4 SITL instance {instance} sent nothing on UDP {sitl.truth_port} within 30 s; "
                            f"see {sitl.log}")
     return sitl
+
+
+def share_priority(pid: int) -> None:
+    """Give process ``pid`` this process's raised priority, if it has one. PX4 runs in a session of
+    its own (run-sih's setsid), and with the scheduler's autogroups a session's share of the CPU is
+    its autogroup's niceness, which the process niceness alone does not set."""
+    niceness = os.nice(0)
+    if niceness >= 0:
+        return
+    for path in (Path("/proc/self/autogroup"), Path(f"/proc/{pid}/autogroup")):
+        try:
+            path.write_text(str(niceness))
+        except OSError:  # no autogroups, or not allowed: the process niceness is what there is
+            pass
 
 
 def _sends_on(port: int, *, timeout_s: float) -> bool:

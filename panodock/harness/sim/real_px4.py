@@ -61,16 +61,18 @@ FLIGHT_NICENESS = -10
 
 def run_before_batch_work(niceness: int = FLIGHT_NICENESS) -> int | None:
     """Raise this process's priority (and so its children's: PX4, the flight workers, an air-unit
-    process) to ``niceness`` when allowed; the niceness now, or None when the system refused."""
+    process) to ``niceness`` when allowed, its session's autogroup too (each PX4 gets the same, see
+    :func:`px4_sitl.share_priority`); the niceness now, or None when the system refused."""
     import os
 
     current = os.nice(0)
-    if current <= niceness:
-        return current
-    try:
-        return os.nice(niceness - current)
-    except PermissionError:
-        return None
+    if current > niceness:
+        try:
+            current = os.nice(niceness - current)
+        except PermissionError:
+            return None
+    px4_sitl.share_priority(os.getpid())
+    return current
 
 
 class Px4NotAtRest(CliError):
