@@ -25,11 +25,12 @@ def row(result) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--json", default=None)
+    parser.add_argument("--instances", default="11,12", help="PX4 SITL instances to fly on (11..19)")
     args = parser.parse_args()
     names = builtin_names()
     run_before_batch_work()
     t0 = time.monotonic()
-    pool = FlightPool()
+    pool = FlightPool(tuple(int(i) for i in args.instances.split(",")))
     futures = {name: pool.submit(name, RunOptions(seed=1)) for name in names}
     simulated = {name: row(run_scenario(load_scenario(name), RunOptions(seed=1))) for name in names}
     real = {}
