@@ -18,7 +18,10 @@ the touchdown and the disarm.
   (the ground stops it). The speed carries it: PX4's height estimate wanders by tens of
   centimetres, so height alone would commit in the air. "Low" is the height estimate under
   ``CONTACT_HEIGHT_M``, or commanded down long enough to have covered the height the ramp began at
-  (the estimate's height error reaches most of a metre). In ground contact with someone near,
+  (the estimate's height error reaches most of a metre). Once commanded down ``OVERRUN_S`` past
+  that height, an estimated sink under ``CONTACT_SPEED_OVERRUN_MPS`` is contact too: on the ground
+  PX4's vertical velocity estimate drifts past 0.1 m/s for seconds while its land detector waits,
+  and a stale frame then must not climb the vehicle back out. In ground contact with someone near,
   the motors are stopped at once (:meth:`Descent.stop_motors`, :mod:`air.motor_stop`).
 """
 
@@ -35,6 +38,8 @@ from panodock.px4 import LANDED_STATE_ON_GROUND, MAIN_AUTO, SUB_AUTO_LAND
 CONTACT_HEIGHT_M = 0.5
 CONTACT_SPEED_MPS = 0.1
 CONTACT_AFTER_S = 1.0
+OVERRUN_S = 1.5  # commanded down this long past where the ground should have been met...
+CONTACT_SPEED_OVERRUN_MPS = 0.4  # ...an estimated sink slower than this is the ground (PX4's drifts on it)
 
 
 class Descent:
@@ -148,9 +153,11 @@ class Descent:
             return False
         assert ramp_s is not None
         ground_d = self._geometry.require_centre()[2]
-        low = (ground_d - vehicle.position[2] < CONTACT_HEIGHT_M
-               or self._ramp_from_d + self._config.landing_speed * ramp_s >= ground_d)
-        self._contact = low and vehicle.velocity is not None and vehicle.velocity[2] < CONTACT_SPEED_MPS
+        reach_d = self._ramp_from_d + self._config.landing_speed * ramp_s  # where the ramp's descent has got to
+        low = ground_d - vehicle.position[2] < CONTACT_HEIGHT_M or reach_d >= ground_d
+        overrun = reach_d >= ground_d + self._config.landing_speed * OVERRUN_S
+        still = CONTACT_SPEED_OVERRUN_MPS if overrun else CONTACT_SPEED_MPS
+        self._contact = low and vehicle.velocity is not None and vehicle.velocity[2] < still
         return self._contact
 
     def aim(self) -> Setpoint | None:

@@ -210,6 +210,23 @@ def test_motor_stop_reason_sees_someone_within_reach_or_running_in() -> None:
     assert motor_stop_reason(_grounded(1.25), FeedSnapshot(False, "stale"), motion, 0.8) is None
 
 
+def test_long_past_the_ground_a_drifting_sink_estimate_is_still_contact() -> None:
+    m = Mission(config(), solver=FakeSolver(ok(-1.0, 0.0)))
+    rig = descending_to_the_spot(m)  # the ramp (0.5 m/s from 2.5 m) meets the ground at t=23, overruns 1.5 s at 24.5
+    stale = FeedSnapshot(False, "stale (0.6 s old)")
+    rig.step(23.5, people((3.0, 0.0)), pos=(-1.0, 0.0, -0.625), vel=(0.0, 0.0, 0.25))
+    assert m.state is State.LANDING
+    d = rig.step(24.0, stale, vel=(0.0, 0.0, 0.25))  # sinking 0.25 m/s in the estimate, not yet overrun: in the air
+    assert m.state is State.HOLD and causes(d) == ["feed_unknown"]
+    m2 = Mission(config(), solver=FakeSolver(ok(-1.0, 0.0)))
+    rig2 = descending_to_the_spot(m2)
+    rig2.step(24.5, people((3.0, 0.0)), pos=(-1.0, 0.0, -0.625), vel=(0.0, 0.0, 0.25))
+    d = rig2.step(25.0, stale, vel=(0.0, 0.0, 0.25))  # overrun: PX4's estimate drifting on the ground
+    assert m2.state is State.LANDING and d.setpoint.velocity == (0.0, 0.0, 0.5) and causes(d) == []
+    d = rig2.step(25.5, stale, vel=(0.0, 0.0, 0.5))  # really moving down at the commanded speed: not contact
+    assert m2.state is State.HOLD
+
+
 def test_no_ground_contact_in_the_first_second_of_a_descent() -> None:
     m = Mission(config(), solver=FakeSolver(ok(-1.0, 0.0)))
     rig = descending_to_the_spot(m)
