@@ -216,7 +216,10 @@ class Px4Vehicle:
 
     def set_param(self, name: str, value: int, *, timeout_s: float = 3.0) -> float | int | None:
         """Set an INT32 PX4 parameter (PARAM_SET, resent every 0.5 s) and return the value PX4 then
-        reports (PARAM_VALUE; the old one when it refused), or None when it never answered."""
+        reports (PARAM_VALUE): the new one as soon as it is reported; at ``timeout_s`` the last one
+        reported (the old one when PX4 refused), or None when it never answered. A PARAM_VALUE
+        still in flight from the read before can arrive after the set with the old value, so an old
+        value alone does not end the wait."""
         wire = encode_value(int(value), MAV_PARAM_TYPE_INT32)
         deadline = self.clock.now() + timeout_s
         with self._lock:
@@ -225,10 +228,11 @@ class Px4Vehicle:
         while not self._stopped():
             now = self.clock.now()
             with self._lock:
-                if name in self._px4_params:
-                    return self._px4_params[name]
+                seen = self._px4_params.get(name)
+            if seen is not None and float(seen) == float(value):
+                return seen
             if now >= deadline:
-                return None
+                return seen
             if now >= next_send:
                 self.link.send(mavlink.MAVLink_param_set_message(
                     self.target_system, self.target_component, name.encode("ascii"), wire, MAV_PARAM_TYPE_INT32))

@@ -300,3 +300,38 @@ def test_a_low_battery_before_lift_off_aborts_the_take_off() -> None:
     rig = launch(m)
     d = rig.step(1.75, battery=0.125)
     assert causes(d) == ["takeoff_abort"] and kinds(d) == [DISARM] and m.state is State.TAKEOFF
+
+
+class _ParamLink:
+    """PX4 over a slow link: a PARAM_VALUE from the read before arrives after the first PARAM_SET
+    (the old value), PX4's answer to the set comes with the resend."""
+
+    def __init__(self) -> None:
+        self.vehicle = None
+        self.sets = 0
+
+    def send(self, msg) -> None:
+        from panodock.params.wire import MAV_PARAM_TYPE_INT32, encode_value
+
+        if msg.get_type() != "PARAM_SET":
+            return
+        self.sets += 1
+        value = 0 if self.sets == 1 else int(round(_int_of(msg.param_value)))
+        self.vehicle._handle(_Msg("PARAM_VALUE", param_id=b"COM_OBL_RC_ACT", param_type=MAV_PARAM_TYPE_INT32,
+                                  param_value=encode_value(value, MAV_PARAM_TYPE_INT32)), 0.0)
+
+
+def _int_of(wire: float) -> int:
+    from panodock.params.wire import MAV_PARAM_TYPE_INT32, decode_value
+
+    return int(decode_value(wire, MAV_PARAM_TYPE_INT32))
+
+
+def test_set_param_is_not_fooled_by_an_old_value_still_in_flight() -> None:
+    from air.vehicle import Px4Vehicle
+
+    link = _ParamLink()
+    vehicle = Px4Vehicle(link)
+    link.vehicle = vehicle
+    assert vehicle.set_param("COM_OBL_RC_ACT", 5, timeout_s=2.0) == 5  # the stale 0 did not end the wait
+    assert link.sets == 2
