@@ -17,11 +17,12 @@ of the configuration.
 * Nothing fits within ``r_search`` and the caller lets it widen (the mission's emergency): the
   search disc grows in steps of ``r_search`` up to ``emergency_search_max`` (at most ``r_scan``,
   where the camera still vouches for people), the first disc with a spot wins. A spot away from
-  the pad beats hovering until PX4's battery failsafe flies the vehicle home to the pad, people or not.
+  the pad beats hovering until PX4's battery failsafe lands the vehicle blind.
 * With the battery low the caller also gives smaller margins to fall back on (the accuracy term
   halved, then the perception margin alone; never r_danger alone): with nothing planned the
-  vehicle hovers until PX4's battery failsafe returns it to the pad and lands there, on whoever
-  stands there, so the best spot with a smaller margin is the lesser risk.
+  vehicle hovers until PX4's battery failsafe lands it blind where it waits (Return, PX4's
+  default, would fly it to the pad: the preflight sets Land), so the best spot with a smaller
+  margin is the lesser risk.
 * No feasible spot: no spot; each new reason is logged once (re-solving gives the same answer
   most of the time). Re-solving is rate-limited by the caller with :meth:`LandingSpots.due`
   (``replan_interval_s``).
