@@ -26,7 +26,7 @@ def motor_stop_reason(vehicle: VehicleSnapshot, feed: FeedSnapshot, motion: Moti
     if not feed.known or vehicle.position is None:
         return None
     here = (vehicle.position[0], vehicle.position[1])
-    for d, person in nearest_first(feed.persons, (*here, 0.0)):
+    for d, person in nearest_first(feed.persons, here):
         if d <= reach:
             return f"person at {d:.2f} m of the vehicle in ground contact (within {reach:.2f} m)"
         velocity = motion.velocity(person.track_id)

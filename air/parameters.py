@@ -80,7 +80,7 @@ _AIR_SPECS = [
       "Horizontal position accuracy assumed while PX4 reports none (ESTIMATOR_STATUS, GPS_RAW_INT)."),
     P("PDA_REPLAN_MAX", "int32", 3, 0, 50, "",
       "Emergency-spot re-plans allowed in one approach (someone at the spot or under the vehicle); then the "
-      "vehicle holds at the safe height until the zone clears."),
+      "vehicle holds at the safe height until the zone clears (not with the battery low: it goes on planning)."),
     P("PDA_EMRG_RMAX", "float", 3.0, 0.1, 12.0, "m",
       "When no emergency spot fits within PDA_R_SEARCH of the pad, the search widens in steps of PDA_R_SEARCH up "
       "to this far from it (capped at PDA_R_SCAN, where the camera still vouches for people; at or below "
