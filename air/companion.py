@@ -20,6 +20,7 @@ from air.landing_cause import UNKNOWN, cause_changes
 from air.mission_config import MissionConfig
 from air.mission_types import CommandKind, Decision
 from air.pad_feed import PadFeed
+from air.pad_frame import pad_frame_from_params
 from air.parameters import AIR_PARAMS
 from air.preflight import PX4_PARAMS, REQUIRED_PX4, configuration_problems
 from air.px4_protocol import FINAL_OUTCOMES, HOLD_COMMAND, MAV_COMMANDS, mission_state_code
@@ -140,7 +141,8 @@ class Companion:
             self.feed.pad_position = pad_position
             self.mission = self._make_mission(pad_position)
             self.shell = MissionShell(self.mission, vehicle=self.vehicle, feed=self.feed, setpoints=self.streamer,
-                                      command_timeout_s=self.values["PDA_CMD_TMO"], log=self.log)
+                                      command_timeout_s=self.values["PDA_CMD_TMO"], log=self.log,
+                                      pad_frame=pad_frame_from_params(self.values, pad_position))
             self.log.write({"t": self.clock.now(), "event": "start", "pad_position": pad_position})
             self.streamer.start()
             if self.streamer.task.realtime_priority:

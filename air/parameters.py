@@ -85,6 +85,18 @@ _AIR_SPECS = [
       "When no emergency spot fits within PDA_R_SEARCH of the pad, the search widens in steps of PDA_R_SEARCH up "
       "to this far from it (capped at PDA_R_SCAN, where the camera still vouches for people; at or below "
       "PDA_R_SEARCH: no widening)."),
+    P("PDA_FIX_EN", "int32", 1, 0, 1, "",
+      "Use the pad camera's fixes of the vehicle (PANODOCK_DRONE_FIX) to fly every point and spot relative to "
+      "the pad, correcting PX4's drifting local position.",
+      values=((0, "off: PX4's local frame from take-off"), (1, "on"))),
+    P("PDA_FIX_TAU", "float", 30.0, 1.0, 3600.0, "s",
+      "Correlation time of PX4's position error for the pad fix filter: its frame wanders from the take-off point "
+      "this slowly, within PX4's reported accuracy."),
+    P("PDA_FIX_SIGMA", "float", 0.15, 0.01, 2.0, "m",
+      "The pad fix counts as valid while its horizontal uncertainty is at most this (and a fix came within 1 s)."),
+    P("PDA_FIX_GATE", "float", 4.0, 2.0, 20.0, "",
+      "A fix whose innovation exceeds this many standard deviations is rejected (a jump beyond the drift); "
+      "10 such fixes in a row that agree restart the estimate."),
     P("PDA_SYSID", "int32", 1, 1, 255, "", "MAVLink system id of the vehicle (same as PX4's MAV_SYS_ID)."),
 ]
 

@@ -67,6 +67,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seeds", choices=("dev", "eval"), default="dev",
                    help="with --monte-carlo: development seeds (for fixing) or the held-out evaluation seeds "
                         "(base seed 1,000,000 + SEED; only for the final evaluation of a change)")
+    p.add_argument("--without-pad-fix", type=bounded(int, 0, None, "--without-pad-fix"), default=None, metavar="M",
+                   help="with --monte-carlo: fly the first M of the same runs again with the pad fix off "
+                        "(PDA_FIX_EN 0) and report them under 'without_pad_fix' (default: all N; 0: none)")
     p.set_defaults(func=run)
     vehicle_sub = p.add_subparsers(dest="sim_command", metavar="vehicle")
     v = vehicle_sub.add_parser("vehicle", help="run the simulated PX4 alone for any MAVLink tool")
@@ -103,7 +106,7 @@ def run(args: argparse.Namespace) -> int:
         try:
             report = run_monte_carlo(args.monte_carlo, seed=args.seed, algorithm=args.algorithm,
                                      workers=args.workers, progress=not args.json, world=args.world,
-                                     seeds=args.seeds)
+                                     seeds=args.seeds, without_pad_fix=args.without_pad_fix)
         except ValueError as exc:
             raise CliError(str(exc)) from None
         print(json.dumps(report, indent=2))

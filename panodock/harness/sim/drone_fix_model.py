@@ -6,16 +6,23 @@ on rendered frames (``panodock eval drone-fix``, docs/drone_fix.md, held-out see
 a Rayleigh-distributed angle (median ``ray_median_deg``), a miss now and then, a rare wrong fix
 somewhere within the drift margin, and the range from the height the vehicle reports (its own
 estimate, so PX4's vertical error goes into the position the pad sends, not into the ray).
-Beyond ``max_range_m`` or below ``min_elevation_deg`` the pad sees nothing.
+Beyond ``max_range_m``, nearer than ``min_range_m`` (the vehicle on the pad hides its own beacon
+from the lens) or below ``min_elevation_deg`` the pad sees nothing.
+
+:class:`FixStream` is the pad's stream of such fixes to the air unit in a loop without sockets:
+captured at the camera rate, received ``latency_ms`` later, the capture time known on the
+vehicle's clock (as TIMESYNC maps it).
 """
 
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
 
+from air.pad_fix import ReceivedFix
 from panodock.drone_fix_codec import FLAG_RANGE_FROM_HEIGHT, FLAG_SEARCH_PREDICTED, FLAG_SIMULATED, DroneFix
 
 
@@ -27,6 +34,7 @@ class DroneFixModel:
     drift_m: float = 3.0
     min_elevation_deg: float = 10.0
     max_range_m: float = 12.0
+    min_range_m: float = 0.3
     latency_ms: int = 30
     height_sd_m: float = 0.15
 
@@ -36,7 +44,7 @@ class DroneFixModel:
         when the vehicle reports its beacon ``reported_height_m`` above the camera; None if unseen."""
         p = np.asarray(beacon, dtype=float)
         rng_m = float(np.linalg.norm(p))
-        if rng_m <= 0 or rng_m > self.max_range_m or -p[2] / rng_m < math.sin(math.radians(self.min_elevation_deg)):
+        if rng_m < self.min_range_m or rng_m > self.max_range_m or -p[2] / rng_m < math.sin(math.radians(self.min_elevation_deg)):
             return None
         if rng.random() < self.miss_rate:
             return None
@@ -62,11 +70,47 @@ class DroneFixModel:
 
 def _tilt(d: np.ndarray, sigma_rad: float, rng: np.random.Generator) -> np.ndarray:
     """``d`` turned by a Rayleigh(``sigma_rad``) angle in a uniformly drawn direction."""
-    ref = np.array([0.0, 0.0, 1.0]) if abs(d[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
-    u = np.cross(d, ref)
-    u /= np.linalg.norm(u)
-    v = np.cross(d, u)
+    dx, dy, dz = float(d[0]), float(d[1]), float(d[2])
+    rx, ry, rz = (0.0, 0.0, 1.0) if abs(dz) < 0.9 else (1.0, 0.0, 0.0)
+    ux, uy, uz = dy * rz - dz * ry, dz * rx - dx * rz, dx * ry - dy * rx
+    n = math.sqrt(ux * ux + uy * uy + uz * uz)
+    ux, uy, uz = ux / n, uy / n, uz / n
+    vx, vy, vz = dy * uz - dz * uy, dz * ux - dx * uz, dx * uy - dy * ux
     angle = sigma_rad * math.sqrt(-2.0 * math.log(max(1e-12, 1.0 - rng.random())))
     phi = rng.uniform(-math.pi, math.pi)
-    out = math.cos(angle) * d + math.sin(angle) * (math.cos(phi) * u + math.sin(phi) * v)
-    return out / np.linalg.norm(out)
+    c, s, cp, sp = math.cos(angle), math.sin(angle), math.cos(phi), math.sin(phi)
+    out = np.array([c * dx + s * (cp * ux + sp * vx), c * dy + s * (cp * uy + sp * vy), c * dz + s * (cp * uz + sp * vz)])
+    return out / math.sqrt(float(out @ out))
+
+
+class FixStream:
+    """Modelled fixes of the beacon ``beacon_up_m`` above the vehicle's reference point (where it
+    stands on the pad), queued for the pad's latency."""
+
+    def __init__(self, model: DroneFixModel, *, seed: int, pad: tuple[float, float, float], pad_id: int = 1,
+                 beacon_up_m: float = 0.05) -> None:
+        self.model, self.pad, self.pad_id, self.beacon_up_m = model, pad, pad_id, beacon_up_m
+        self._rng = np.random.default_rng(seed)
+        self._queue: deque[ReceivedFix] = deque()
+        self._seq = 0
+        self.captured = 0
+
+    def capture(self, t: float, true_position: tuple[float, float, float],
+                estimated_position: tuple[float, float, float]) -> None:
+        """One camera frame at ``t``: the vehicle truly at ``true_position`` (the pad's frame with the
+        camera at ``pad``), reporting ``estimated_position`` (its height goes into the fix's range)."""
+        pad, up = self.pad, self.beacon_up_m
+        beacon = (true_position[0] - pad[0], true_position[1] - pad[1], true_position[2] - pad[2] - up)
+        fix = self.model.fix(beacon, pad[2] - estimated_position[2] + up, time_boot_ms=int(t * 1000),
+                             frame_seq=self._seq, pad_id=self.pad_id, rng=self._rng)
+        self._seq += 1
+        if fix is not None:
+            self.captured += 1
+            self._queue.append(ReceivedFix(fix, t + self.model.latency_ms / 1000.0, t))
+
+    def take(self, now: float) -> list[ReceivedFix]:
+        """The fixes received by ``now``, oldest first."""
+        out = []
+        while self._queue and self._queue[0].received_at <= now + 1e-9:
+            out.append(self._queue.popleft())
+        return out

@@ -15,11 +15,14 @@ physics step.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 from air.mission_config import MissionConfig
 from air.mission_types import Setpoint
 from air.pad_feed import PadStatus, judge_feed
+from air.pad_fix import ReceivedFix
+from air.pad_frame import pad_frame_from_params
 from air.parameters import AIR_PARAMS
 from air.preflight import REQUIRED_PX4
 from air.px4_protocol import (AIR_COMPONENT_ID, FINAL_OUTCOMES, CommandResult, command_long_params, command_result,
@@ -29,6 +32,7 @@ from air.vehicle import setpoint_fields
 from panodock.dialect import mavlink
 from panodock.px4 import MAIN_OFFBOARD, battery_low
 from panodock.persons_codec import PadPerson, PersonsFrame, quantize_position
+from panodock.harness.sim.drone_fix_model import DroneFixModel, FixStream
 from panodock.harness.sim.pad_world import PadWorld
 from panodock.harness.px4.model import Px4Model
 from panodock.harness.px4.telemetry import position_accuracy
@@ -94,25 +98,32 @@ class ModelPorts:
 
 
 class PadFrames:
-    """The pad's frames and status as the air unit holds them: the newest of each, judged at ``snapshot``."""
+    """The pad's frames and status as the air unit holds them: the newest of each, judged at ``snapshot``;
+    with ``fixes``, the pad camera's fixes of the vehicle (captured with each frame, from the truth)."""
 
     _HEALTHY = PadStatus(0.0, mavlink.PANODOCK_PAD_HEALTH_HEALTHY, 0, 30.0, 0)
     _SICK = PadStatus(0.0, mavlink.PANODOCK_PAD_HEALTH_UNHEALTHY, mavlink.PANODOCK_PAD_FAULT_CAMERA_STALLED, 0.0, 0)
 
-    def __init__(self, world: PadWorld, perceive: Perceive, feed_timeout_s: float) -> None:
+    def __init__(self, world: PadWorld, perceive: Perceive, feed_timeout_s: float,
+                 fixes: FixStream | None = None) -> None:
         self.world, self.perceive, self.feed_timeout_s = world, perceive, feed_timeout_s
+        self.fixes = fixes
+        self.now = 0.0  # the air unit's tick time (the fixes it has received by then)
         self.frame: PersonsFrame | None = None
         self.frame_at: float | None = None
         self.status: PadStatus | None = None
         self._seq = 0
         self._next_status = 0.0
 
-    def pad_cycle(self, t: float) -> None:
-        """The pad captures (always) and, unless silenced, sends a frame, and a status once a second."""
+    def pad_cycle(self, t: float, model: Px4Model | None = None) -> None:
+        """The pad captures (always) and, unless silenced, sends a frame (and a fix of ``model``'s
+        vehicle), and a status once a second."""
         persons = self.perceive(t)
         world = self.world
         if not world.pad_sends(t):
             return
+        if self.fixes is not None and model is not None and world.pad_healthy(t):
+            self.fixes.capture(t, model.true_position_ned, model.position_ned)
         latency = int(world.perception.latency_s * 1000)
         self.frame = PersonsFrame(1, self._seq, int(t * 1000), latency, _quantized(persons))
         self._seq = (self._seq + 1) & 0xFFFF
@@ -121,6 +132,9 @@ class PadFrames:
             self._next_status = t + 1.0
             base = self._HEALTHY if world.pad_healthy(t) else self._SICK
             self.status = PadStatus(t, base.health, base.faults, base.rate_hz, latency)
+
+    def take_drone_fixes(self) -> list[ReceivedFix]:
+        return [] if self.fixes is None else self.fixes.take(self.now)
 
     def snapshot(self, now: float):
         return judge_feed(now, self.frame, self.frame_at, self.status, feed_timeout_s=self.feed_timeout_s,
@@ -140,12 +154,15 @@ class _Run:
         self.model = Px4Model(required, seed=seed, physics_dt=PHYSICS_DT, **px4_options(scenario.vehicle))
         self.model.set_battery(scenario.battery)
         self.ports = ModelPorts(self.model)
-        self.pad = PadFrames(world, perceive, values["PDA_FEED_TMO"])
+        frame = pad_frame_from_params(values, PAD)
+        fixes = None if frame is None else FixStream(DroneFixModel(), seed=seed ^ 0x5F1C, pad=PAD)
+        self.pad = PadFrames(world, perceive, values["PDA_FEED_TMO"], fixes)
         self.shell = MissionShell(self.mission, vehicle=self.ports, feed=self.pad, setpoints=self.ports,
-                                  command_timeout_s=values["PDA_CMD_TMO"])
+                                  command_timeout_s=values["PDA_CMD_TMO"], pad_frame=frame)
         self.monitor = SafetyMonitor(SafetyRules.from_params(values), PAD)
         self.track = Track()
         self.states = ["INIT"]
+        self.believed_at_touchdown: tuple[float, float] | None = None  # the mission's frame, pad at PAD
 
     def fly(self) -> float:
         """Physics at PHYSICS_DT, the pad at PAD_DT, the air unit at TICK_DT, truth at SAMPLE_DT:
@@ -163,7 +180,7 @@ class _Run:
                     model.pilot_set_mode(t, int(event.value), 0)
             if t + 1e-9 >= next_pad:
                 next_pad += PAD_DT
-                pad.pad_cycle(t)
+                pad.pad_cycle(t, model)
             if t + 1e-9 >= next_tick:
                 next_tick += TICK_DT
                 if self.tick(t):
@@ -176,7 +193,7 @@ class _Run:
 
     def tick(self, t: float) -> bool:
         """One tick of the air unit; True once the mission has ended and the safety monitor has settled."""
-        self.ports.t = t
+        self.ports.t = self.pad.now = t
         self.shell.tick(t)
         self.ports.stream()  # the tick rate is the setpoint rate
         state = self.mission.state.value
@@ -193,6 +210,10 @@ class _Run:
         self.monitor.sample(t, true_pos, model.true_velocity_ned, model.armed,
                             [(n, e) for _, n, e in people], not world.pad_sends(t) or not world.pad_healthy(t),
                             offboard=model.main_mode == MAIN_OFFBOARD)
+        seen = self.shell.last_vehicle
+        if self.believed_at_touchdown is None and self.monitor.touchdown is not None \
+                and seen is not None and seen.position is not None:
+            self.believed_at_touchdown = (seen.position[0] - PAD[0], seen.position[1] - PAD[1])
         if self.record:
             self.track.t.append(t)
             self.track.vehicle.append(true_pos)
@@ -208,7 +229,17 @@ class _Run:
             outcome = "aborted"
         elif outcome == "aborted" and (monitor.airborne or self.model.armed):
             violations.append("mission aborted in the air")  # a refusal on the ground before take-off is safe
+        truth_touchdown = truth_error = estimate_error = None
+        if monitor.touchdown is not None:
+            truth_touchdown = (monitor.touchdown[0] - PAD[0], monitor.touchdown[1] - PAD[1])
+            aimed = getattr(mission, "descent_target", None)  # the mission's frame: the pad at PAD
+            if aimed is not None:
+                truth_error = math.hypot(truth_touchdown[0] - (aimed[0] - PAD[0]), truth_touchdown[1] - (aimed[1] - PAD[1]))
+            if self.believed_at_touchdown is not None:
+                estimate_error = math.dist(truth_touchdown, self.believed_at_touchdown)
         return SimResult(scenario=self.scenario.name, outcome=outcome, touchdown=monitor.touchdown,
+                         truth_touchdown=truth_touchdown, truth_touchdown_error_m=truth_error,
+                         touchdown_estimate_error_m=estimate_error,
                          min_person_distance_at_touchdown=monitor.min_person_distance_at_touchdown,
                          states=self.states, violations=violations, sim_s=t, wall_s=0.0, pad=PAD,
                          target_spot=mission.target_spot, alpha=values["PDA_ALPHA"], r_scan=values["PDA_R_SCAN"],

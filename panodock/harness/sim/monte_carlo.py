@@ -22,6 +22,7 @@ import os
 import random
 import time
 from collections import Counter
+from dataclasses import replace
 from typing import Any
 
 from panodock.harness.sim.judge import LIVENESS_RULES, is_safety, rule_of
@@ -72,13 +73,18 @@ def upper95(failures: int, runs: int) -> float:
     return hi
 
 
-def _run_one(job: tuple[int, int, str, str]) -> dict[str, Any]:
+Job = tuple[int, int, str, str, bool]  # base seed, run index, algorithm, world, pad fix on
+
+
+def _run_one(job: Job) -> dict[str, Any]:
     from panodock.harness.sim.lockstep_loop import run_lockstep
     from panodock.harness.sim.random_scenarios import WORLDS
 
-    seed, index, algorithm, world = job
+    seed, index, algorithm, world, pad_fix = job
     run_seed = (seed * 1_000_003 + index) & 0x7FFFFFFF
     scenario = WORLDS[world](random.Random(run_seed), index)
+    if not pad_fix:
+        scenario = replace(scenario, params={**scenario.params, "PDA_FIX_EN": 0})
     started = time.perf_counter()
     try:
         result = run_lockstep(scenario, seed=run_seed, mission_factory=_factory(algorithm))
@@ -87,11 +93,27 @@ def _run_one(job: tuple[int, int, str, str]) -> dict[str, Any]:
                 "sim_s": 0.0, "wall_s": time.perf_counter() - started, "states": []}
     return {"index": index, "outcome": result.outcome, "violations": result.violations,
             "advisories": result.advisories, "sim_s": result.sim_s,
-            "wall_s": time.perf_counter() - started, "states": result.states}
+            "wall_s": time.perf_counter() - started, "states": result.states,
+            "touchdown_error_m": result.truth_touchdown_error_m,
+            "touchdown_estimate_error_m": result.touchdown_estimate_error_m}
 
 
 def violation_kind(text: str) -> str:
     return rule_of(text)
+
+
+def error_stats(values: list[float]) -> dict[str, Any]:
+    """p50, p95 and max of touchdown errors (m), and how many there were."""
+    if not values:
+        return {"p50": None, "p95": None, "max": None, "n": 0}
+    ordered = sorted(values)
+
+    def pct(q: float) -> float:
+        k = (len(ordered) - 1) * q
+        lo, hi = math.floor(k), math.ceil(k)
+        return ordered[lo] + (ordered[hi] - ordered[lo]) * (k - lo)
+
+    return {"p50": round(pct(0.5), 3), "p95": round(pct(0.95), 3), "max": round(ordered[-1], 3), "n": len(ordered)}
 
 
 def _summary(rows: list[dict[str, Any]], wall_s: float) -> dict[str, Any]:
@@ -115,6 +137,10 @@ def _summary(rows: list[dict[str, Any]], wall_s: float) -> dict[str, Any]:
         "by_rule_after_takeoff": dict(sorted(Counter(k for keys in flight for k in keys).items())),
         "runs_by_rule": {k: [r["index"] for r, keys in zip(rows, rules) if k in keys][:10] for k in sorted(by_rule)},
         "safety_runs": [r["index"] for r in unsafe],
+        "touchdown_error_true_m": error_stats([r["touchdown_error_m"] for r in rows
+                                               if r.get("touchdown_error_m") is not None]),
+        "touchdown_estimate_error_m": error_stats([r["touchdown_estimate_error_m"] for r in rows
+                                                   if r.get("touchdown_estimate_error_m") is not None]),
         "advisories_by_rule": dict(sorted(Counter(rule_of(a) for r in rows for a in r.get("advisories", ())).items())),
         "wall_s": round(wall_s, 2),
         "violations": sum(bool(r["violations"]) for r in rows),
@@ -128,7 +154,7 @@ def _summary(rows: list[dict[str, Any]], wall_s: float) -> dict[str, Any]:
     }
 
 
-def _rows(jobs: list[tuple[int, int, str, str]], workers: int, progress: bool, label: str) -> list[dict[str, Any]]:
+def _rows(jobs: list[Job], workers: int, progress: bool, label: str) -> list[dict[str, Any]]:
     if workers == 1:
         return [_run_one(j) for j in jobs]
     rows = []
@@ -141,7 +167,10 @@ def _rows(jobs: list[tuple[int, int, str, str]], workers: int, progress: bool, l
 
 
 def run_monte_carlo(n: int, *, seed: int = 0, algorithm: str = "both", workers: int = 0,
-                    progress: bool = False, world: str = "easy", seeds: str = "dev") -> dict[str, Any]:
+                    progress: bool = False, world: str = "easy", seeds: str = "dev",
+                    without_pad_fix: int | None = None) -> dict[str, Any]:
+    """``without_pad_fix``: how many of the same runs to fly again with the pad fix off (PDA_FIX_EN 0),
+    reported under that key (default: all ``n``; 0: none)."""
     from panodock.harness.sim.random_scenarios import WORLDS
 
     if n < 1:
@@ -154,10 +183,17 @@ def run_monte_carlo(n: int, *, seed: int = 0, algorithm: str = "both", workers: 
     report: dict[str, Any] = {"seed": seed, "seeds": seeds, "base_seed": base, "world": world, "workers": workers}
     for algo in algorithms:
         started = time.perf_counter()
-        rows = _rows([(base, i, algo, world) for i in range(n)], workers, progress, algo)
+        # the paper's algorithm as written has no pad fix (its experiments had motion capture)
+        rows = _rows([(base, i, algo, world, algo == "ours") for i in range(n)], workers, progress, algo)
         summary = _summary(sorted(rows, key=lambda r: r["index"]), time.perf_counter() - started)
         if algo == "ours":
             report.update(summary)
+            m = n if without_pad_fix is None else max(0, min(n, without_pad_fix))
+            if m:
+                started = time.perf_counter()
+                rows = _rows([(base, i, algo, world, False) for i in range(m)], workers, progress, "without pad fix")
+                report["without_pad_fix"] = _summary(sorted(rows, key=lambda r: r["index"]),
+                                                     time.perf_counter() - started)
         else:
             report["paper"] = summary
             report["paper_algorithm"] = summary  # the old key

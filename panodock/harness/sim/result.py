@@ -35,6 +35,7 @@ class SimResult:
     link_stats: dict[str, Any] = field(default_factory=dict)
     truth_touchdown: tuple[float, float] | None = None  # the first true ground contact, pad frame
     truth_touchdown_error_m: float | None = None  # its true distance from the spot the descent aimed at
+    touchdown_estimate_error_m: float | None = None  # where the air unit believed it was then, off the truth
     touchdown_t: float | None = None  # seconds from the run's start to the first true ground contact
     fcu: str = "simulated"  # "simulated", "px4-sitl" (a fresh real PX4) or "external"
     advisories: list[str] = field(default_factory=list)  # the judge's findings that are not breaches
@@ -60,6 +61,8 @@ class SimResult:
                                                                           "y": round(self.truth_touchdown[1], 3)},
             "truth_touchdown_error_m": None if self.truth_touchdown_error_m is None
             else round(self.truth_touchdown_error_m, 3),
+            "touchdown_estimate_error_m": None if self.touchdown_estimate_error_m is None
+            else round(self.touchdown_estimate_error_m, 3),
             "touchdown_t": None if self.touchdown_t is None else round(self.touchdown_t, 2),
             "link": self.link_stats,
         }
