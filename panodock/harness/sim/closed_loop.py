@@ -156,6 +156,7 @@ def _run(scenario: Scenario, options: RunOptions, *, world_factory, perception, 
         rig = Rig(clock=clock, world=world, values=values, scenario=scenario, key_dir=Path(tmp), faults=faults,
                   seed=options.seed, fcu_url=options.fcu_url, noise=options.noise, px4_params=options.px4_params,
                   log=log, perceive=perceive)
+        rig.vehicle_truth = _true_position(rig, real)
         rig.prepare(store)
         rules = SafetyRules.from_params(values)
         recorder = _Recorder(rig, rules, options.restarts, real=real)
@@ -229,6 +230,17 @@ def _states(records: list[dict]) -> list[str]:
         if record.get("event") == "transition" and record.get("to") != states[-1]:
             states.append(record["to"])
     return states
+
+
+def _true_position(rig: Rig, real):
+    """The vehicle's true position in the pad frame for the pad camera's fixes: SIH's on a real PX4
+    (its origin is the boot point, the pad), the simulated PX4's own; None for another vehicle."""
+    if real is not None:
+        return lambda: (lambda truth: None if truth is None else tuple(truth[0]))(real.truth())
+    if rig.vehicle_sim is not None:
+        model = rig.vehicle_sim.model
+        return lambda: tuple(model.true_position_ned)
+    return None
 
 
 def _perception(options: RunOptions) -> Perception:

@@ -114,3 +114,27 @@ class FixStream:
         while self._queue and self._queue[0].received_at <= now + 1e-9:
             out.append(self._queue.popleft())
         return out
+
+
+class DroneFixSender:
+    """The simulated pad's camera fixes of a vehicle whose true position (pad frame, metres) the
+    harness knows (the simulated PX4's, or SIH's on a real PX4): one per frame, the range from the
+    height the vehicle last reported (PANODOCK_LANDING_STATE), as the ground unit does."""
+
+    def __init__(self, model: DroneFixModel, truth, *, seed: int, pad_id: int = 1, beacon_up_m: float = 0.05) -> None:
+        self.model, self.truth, self.pad_id, self.beacon_up_m = model, truth, pad_id, beacon_up_m
+        self._rng = np.random.default_rng(seed ^ 0x5F1C)
+        self._seq = 0
+
+    def frame(self, boot_ms: int, reported_down_m: float | None) -> DroneFix | None:
+        """The fix of the frame taken now (``boot_ms`` on the pad's clock), or None (nothing seen,
+        no truth yet, or no height reported yet)."""
+        position = self.truth()
+        if position is None or reported_down_m is None:
+            return None
+        up = self.beacon_up_m
+        beacon = (position[0], position[1], position[2] - up)
+        fix = self.model.fix(beacon, up - reported_down_m, time_boot_ms=boot_ms, frame_seq=self._seq,
+                             pad_id=self.pad_id, rng=self._rng)
+        self._seq += 1
+        return fix

@@ -9,6 +9,7 @@ unsigned "nobody here" frames.
 
 from __future__ import annotations
 
+import math
 import threading
 from collections.abc import Callable
 
@@ -17,6 +18,7 @@ from panodock.clock import Clock, RealClock
 from panodock.dialect import mavlink
 from panodock.link import MavLink
 from panodock.persons_codec import PadPerson, PersonsFrame, encode_frame
+from panodock.harness.sim.drone_fix_model import DroneFixSender
 from panodock.harness.sim.pad_world import PadWorld
 from panodock.signing import SigningConfig
 
@@ -29,7 +31,8 @@ STATE_NAMES = {value: entry.name[len(_STATE_PREFIX):]
 class PadSimulator:
     def __init__(self, world: PadWorld, *, url: str, key: bytes | None, pad_id: int = 1,
                  clock: Clock | None = None, system_id: int = 200, t0: float | None = None,
-                 perceive: Callable[[float], tuple[PadPerson, ...]] | None = None) -> None:
+                 perceive: Callable[[float], tuple[PadPerson, ...]] | None = None,
+                 drone_fixes: DroneFixSender | None = None) -> None:
         self.world = world
         self.perceive = perceive or world.perceive  # truth + error model, or the camera pipeline
         self.clock = clock or RealClock()
@@ -40,6 +43,8 @@ class PadSimulator:
         self.broadcaster = PadBroadcaster(self.link, pad_id=pad_id, budget_bytes_per_s=2880.0,
                                           max_rate_hz=cfg.rate_hz)
         self.pad_id = pad_id
+        self.drone_fixes = drone_fixes
+        self.reported_down: float | None = None  # the vehicle's height report (pad frame, down), for the fixes
         self.states_seen: list[tuple[float, str]] = []
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="pad-sim", daemon=True)
@@ -84,11 +89,20 @@ class PadSimulator:
                     if world.pad_sends(t):
                         self.broadcaster.publish(persons, now=now, capture_time=now - world.perception.latency_s,
                                                  time_boot_ms=boot_ms)
+                        self._send_fix(t, now, boot_ms)
                     if world.active("spoof_clear", t):
                         self._spoof(boot_ms)
                 clock.sleep_until(min(next_frame, next_status))
         finally:
             clock.unregister()
+
+    def _send_fix(self, t: float, now: float, boot_ms: int) -> None:
+        """The camera's fix of the vehicle in this frame (from the truth), when it sees it."""
+        if self.drone_fixes is None or not self.world.pad_healthy(t):
+            return
+        fix = self.drone_fixes.frame(boot_ms, self.reported_down)
+        if fix is not None:
+            self.broadcaster.publish_fix(fix, now=now, capture_time=now)
 
     def _spoof(self, boot_ms: int) -> None:
         """An attacker's unsigned frame claiming the zone is clear (and a healthy status)."""
@@ -104,6 +118,8 @@ class PadSimulator:
             if msg.get_type() == "TIMESYNC" and self.world.pad_sends(t):
                 self.broadcaster.answer_timesync(msg, pad_time_s=self.clock.now() - start)
             elif msg.get_type() == "PANODOCK_LANDING_STATE":
+                if math.isfinite(msg.vehicle_down):
+                    self.reported_down = float(msg.vehicle_down)
                 name = STATE_NAMES.get(msg.state)
                 if name and (not self.states_seen or self.states_seen[-1][1] != name):
                     self.states_seen.append((t, name))

@@ -15,6 +15,7 @@ import socket
 import stat
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 from air.companion import Companion
@@ -23,6 +24,7 @@ from panodock.clock import Clock, LockstepClock
 from panodock.eventlog import JsonLinesLog
 from panodock.link import MavLink
 from panodock.params import ParamStore
+from panodock.harness.sim.drone_fix_model import DroneFixModel, DroneFixSender
 from panodock.harness.sim.fault_proxy import FaultPlan, FaultProxy
 from panodock.harness.sim.pad_sim import PadSimulator
 from panodock.harness.sim.pad_world import PadWorld
@@ -73,6 +75,9 @@ class Rig:
             self.proxies["pad"] = FaultProxy(("127.0.0.1", self.pad_port), faults.pad, clock=clock, seed=seed,
                                              name="pad")
         self.vehicle_sim = None
+        self.seed = seed
+        # the vehicle's true position (pad frame) for the pad camera's fixes, set by the harness
+        self.vehicle_truth: Callable[[], tuple[float, float, float] | None] | None = None
         self.fcu_url = fcu_url if fcu_url is not None else self._simulated_vehicle(faults, seed, noise, px4_params)
         self.pad_url = f"udpout:127.0.0.1:{self.proxies['pad'].port if 'pad' in self.proxies else self.pad_port}"
         self.t0 = 0.0
@@ -110,8 +115,14 @@ class Rig:
         self.new_air_unit(store)
         self.t0 = self.clock.now()
         self.deadline = self.t0 + self.scenario.duration_s
-        self.pad = PadSimulator(self.world, url=self.pad_url, key=self.key, clock=self.clock, t0=self.t0,
-                                perceive=self.perceive)
+        self.pad = self._pad_simulator()
+
+    def _pad_simulator(self) -> PadSimulator:
+        fixes = None
+        if self.vehicle_truth is not None and int(self.values.get("PDA_FIX_EN", 0)):
+            fixes = DroneFixSender(DroneFixModel(), self.vehicle_truth, seed=self.seed)
+        return PadSimulator(self.world, url=self.pad_url, key=self.key, clock=self.clock, t0=self.t0,
+                            perceive=self.perceive, drone_fixes=fixes)
 
     def start(self, recorder) -> None:
         """Every unit and the ``recorder`` started before simulated time may move."""
@@ -206,8 +217,7 @@ class Rig:
 
     def restart_pad(self) -> None:
         # the world is physical truth and stays; the pad's frame counter and links start afresh
-        self.pad = PadSimulator(self.world, url=self.pad_url, key=self.key, clock=self.clock, t0=self.t0,
-                                perceive=self.perceive)
+        self.pad = self._pad_simulator()
         self.pad.start()
 
     # -- totals ----------------------------------------------------------------------------------
