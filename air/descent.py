@@ -23,6 +23,11 @@ the touchdown and the disarm.
   PX4's vertical velocity estimate drifts past 0.1 m/s for seconds while its land detector waits,
   and a stale frame then must not climb the vehicle back out. In ground contact with someone near,
   the motors are stopped at once (:meth:`Descent.stop_motors`, :mod:`air.motor_stop`).
+* Alignment: above ``ALIGN_FLOOR_M``, a vehicle blown more than ``ALIGN_PAUSE_M`` off the target
+  (horizontally, in the mission's frame: the pad's, with the pad fix) stops descending and holds its
+  height until it is back within ``ALIGN_RESUME_M``; then the ramp starts again from there. The
+  pauses of one descent last ``ALIGN_MAX_S`` at most, and none is taken with the battery low.
+  Below the floor the descent is committed (the last half metre takes under a second).
 """
 
 from __future__ import annotations
@@ -32,7 +37,7 @@ from air.mission_commands import CommandBook
 from air.mission_config import MissionConfig
 from air.mission_log import MissionLog, r3p
 from air.mission_types import CommandKind, Point2, Point3, Setpoint, VehicleSnapshot
-from air.pad_geometry import PadGeometry
+from air.pad_geometry import PadGeometry, horizontal_distance
 from panodock.px4 import LANDED_STATE_ON_GROUND, MAIN_AUTO, SUB_AUTO_LAND
 
 CONTACT_HEIGHT_M = 0.5
@@ -40,6 +45,10 @@ CONTACT_SPEED_MPS = 0.1
 CONTACT_AFTER_S = 1.0
 OVERRUN_S = 1.5  # commanded down this long past where the ground should have been met...
 CONTACT_SPEED_OVERRUN_MPS = 0.4  # ...an estimated sink slower than this is the ground (PX4's drifts on it)
+ALIGN_FLOOR_M = 0.5
+ALIGN_PAUSE_M = 0.15
+ALIGN_RESUME_M = 0.07
+ALIGN_MAX_S = 4.0
 
 
 class Descent:
@@ -58,6 +67,9 @@ class Descent:
         self._ramp_from_d = 0.0
         self._touchdown_at: float | None = None
         self._contact = False
+        self._paused_at: float | None = None  # an alignment pause's start, and its height (D)
+        self._paused_d = 0.0
+        self._paused_s = 0.0  # this descent's pauses so far
 
     @property
     def on_ground(self) -> bool:
@@ -88,6 +100,7 @@ class Descent:
         self._ramp_from_d = vehicle.position[2]
         self._touchdown_at = None
         self._contact = False
+        self._paused_at, self._paused_s = None, 0.0
 
     def start_px4(self, vehicle: VehicleSnapshot, *, stream_until_accepted: bool) -> None:
         assert vehicle.position is not None
@@ -148,6 +161,8 @@ class Descent:
     def in_ground_contact(self, vehicle: VehicleSnapshot) -> bool:
         """On the ground in all but name (see the module docstring)."""
         assert vehicle.position is not None
+        if self._paused_at is not None:  # holding its height on purpose: not the ground stopping it
+            return False
         ramp_s = self._ramp.elapsed(self._log.t)
         if not self._ramp.enough(ramp_s):
             return False
@@ -160,8 +175,8 @@ class Descent:
         self._contact = low and vehicle.velocity is not None and vehicle.velocity[2] < still
         return self._contact
 
-    def aim(self) -> Setpoint | None:
-        """The descent's setpoint now."""
+    def aim(self, vehicle: VehicleSnapshot | None = None) -> Setpoint | None:
+        """The descent's setpoint now (``vehicle``: for the alignment pauses)."""
         assert self._target is not None
         north, east = self._target
         if self._by_px4:
@@ -169,8 +184,34 @@ class Descent:
             if self._px4_streams and not accepted and self._touchdown_at is None:
                 return Setpoint(self._stream_point)
             return None
+        if vehicle is not None and self._aligning(vehicle):
+            return Setpoint((north, east, self._paused_d))
         ground_d = self._geometry.require_centre()[2]
         ramp_s = self._ramp.elapsed(self._log.t) or 0.0
         speed = self._config.landing_speed
         depth = min(ground_d, self._ramp_from_d + speed * ramp_s)  # only a held setpoint uses it
         return Setpoint((north, east, depth), velocity=(0.0, 0.0, speed), down_by_velocity=True)
+
+    def _aligning(self, vehicle: VehicleSnapshot) -> bool:
+        """Whether the descent pauses to come back over its target (see the module docstring)."""
+        if vehicle.position is None or self._target is None or self.on_ground:
+            return False
+        t = self._log.t
+        off = horizontal_distance(vehicle.position, self._target)
+        if self._paused_at is not None:
+            spent = self._paused_s + (t - self._paused_at)
+            if off > ALIGN_RESUME_M and spent < ALIGN_MAX_S and not vehicle.battery_low:
+                return True
+            self._paused_s, self._paused_at = spent, None
+            self.restart_ramp(vehicle)
+            self._log.note(f"back over the target ({off:.2f} m): descending again", "descent_aligned",
+                           {"off_m": round(off, 3), "paused_s": round(spent, 2)})
+            return False
+        height = self._geometry.require_centre()[2] - vehicle.position[2]
+        if off > ALIGN_PAUSE_M and height > ALIGN_FLOOR_M and self._paused_s < ALIGN_MAX_S \
+                and not vehicle.battery_low:
+            self._paused_at, self._paused_d = t, vehicle.position[2]
+            self._log.note(f"{off:.2f} m off the target at {height:.2f} m: holding the height to come back over it",
+                           "descent_align", {"off_m": round(off, 3), "height_m": round(height, 2)})
+            return True
+        return False

@@ -107,7 +107,7 @@ class Flight:
             State.TAKEOFF: lambda v: Setpoint(self._home if self._takeoff_abort and self._home is not None
                                               else self._takeoff_point()),
             State.MISSION: lambda v: Setpoint(self.geometry.waypoint_point(self._waypoint_index)),
-            State.LANDING: lambda v: self.descent.aim(),
+            State.LANDING: self.descent.aim,
             State.HOLD: lambda v: None if self._hold_point is None else Setpoint(self._hold_point),
         }
 

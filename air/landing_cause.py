@@ -80,6 +80,7 @@ CAUSE_CODES: Mapping[str, int] = MappingProxyType({
 UNREPORTED_CAUSES: frozenset[str] = frozenset({
     # routine decisions: the transition's reason stays on the page
     "stream_start", "waypoint_reached", "command_failed",
+    "descent_align", "descent_aligned",  # the descent pauses to come back over its target: still landing
     # the paper's algorithm (air.paper_mission), flown for comparison in simulation only: its
     # causes are not the deployed mission's and the pad shows them as unknown
     "emergency_set", "emergency_landing_set", "emergency_retreat", "emergency_landing", "prelanding_reached",

@@ -22,7 +22,7 @@ RETREAT / HOVER
     (the timer runs; the emergency waits for a known feed).
 EMERGENCY_LANDING
     Climb to the safe height first (vertically, where the vehicle is); then solve for a spot with
-    all persons seen, keeping ``r_danger + danger_margin + accuracy_k * accuracy`` from each
+    all persons seen, keeping ``r_danger`` plus the zone watch's margin (perception and position) from each
     (:mod:`air.landing_spot`; no spot when that does not fit); fly to it at the safe height, then
     LANDING there. No feasible spot: hover at the safe height, re-solve at most once per
     ``replan_interval_s`` while someone is in the zone, back to PRELANDING once the zone has been

@@ -44,6 +44,7 @@ PARAM_FIELDS: Mapping[str, str] = {
     "PDA_TKO_HORIZON": "takeoff_horizon_s",
     "PDA_ACC_K": "accuracy_k",
     "PDA_ACC_DEF": "default_accuracy",
+    "PDA_PERC_ACC": "perception_accuracy",
     "PDA_REPLAN_MAX": "replan_max",
     "PDA_EMRG_RMAX": "emergency_search_max",
 }
@@ -72,8 +73,9 @@ class MissionConfig:
     ``hidden_hold_s``, how long a person who stopped being reported while in the landing zone is
     still taken to be where last seen (hidden, not gone: occlusion bursts outlast the tracker's hold).
     ``takeoff_*``: the pre-arm people check (clear dwell, bounded wait, prediction horizon).
-    ``accuracy_k`` times PX4's reported horizontal accuracy (``default_accuracy`` while none is
-    reported) is added to every landing margin; ``replan_max`` caps the emergency re-plans (not with
+    ``accuracy_k`` times the root sum of squares of the vehicle's horizontal accuracy (PX4's or the
+    pad fix's; ``default_accuracy`` while none is reported) and ``perception_accuracy`` (the pad's
+    person positions) is added to every landing margin; ``replan_max`` caps the emergency re-plans (not with
     the battery low: then a landing is needed). ``emergency_search_max``: how far from the pad the
     emergency spot search widens when no spot fits within ``r_search`` (capped at ``r_scan``).
     """
@@ -102,6 +104,7 @@ class MissionConfig:
     takeoff_horizon_s: float
     accuracy_k: float
     default_accuracy: float
+    perception_accuracy: float
     replan_max: int
     emergency_search_max: float
     pad_position: Point3 | None
@@ -141,7 +144,7 @@ class MissionConfig:
             set_field(self, name, positive(getattr(self, name), f"MissionConfig.{name}"))
         for name in ("r_danger", "danger_margin", "alpha", "clear_dwell_s", "stream_warmup_s", "takeoff_clear_s",
                      "hidden_hold_s",
-                     "takeoff_horizon_s", "accuracy_k", "default_accuracy"):
+                     "takeoff_horizon_s", "accuracy_k", "default_accuracy", "perception_accuracy"):
             set_field(self, name, non_negative(getattr(self, name), f"MissionConfig.{name}"))
         set_field(self, "retreat_offset", vector(self.retreat_offset, 2, "MissionConfig.retreat_offset"))
         try:

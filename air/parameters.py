@@ -74,10 +74,15 @@ _AIR_SPECS = [
       "Before arming, a tracked person whose straight path comes within the take-off zone this soon "
       "counts as in it (arming to clearing the props' height)."),
     P("PDA_ACC_K", "float", 2.0, 0.0, 5.0, "",
-      "Multiple k of PX4's reported horizontal position accuracy added to every landing margin: the spot "
-      "keeps PDA_R_DANGER + PDA_R_MARGIN + k * accuracy from people, the pad descent as much."),
+      "Multiple k of the horizontal uncertainty added to every landing margin: the spot keeps PDA_R_DANGER + "
+      "PDA_R_MARGIN + k * hypot(position accuracy, PDA_PERC_ACC) from people, the pad descent as much (position "
+      "accuracy: PX4's report, or the pad fix's while it is valid)."),
     P("PDA_ACC_DEF", "float", 1.0, 0.0, 10.0, "m",
       "Horizontal position accuracy assumed while PX4 reports none (ESTIMATOR_STATUS, GPS_RAW_INT)."),
+    P("PDA_PERC_ACC", "float", 0.4, 0.0, 5.0, "m",
+      "Horizontal error (1 sigma) of the pad's person positions near the pad: the landing margin's k term covers "
+      "it with PX4's (or the pad fix's) position accuracy, as the root sum of squares. The ground unit measures "
+      "0.14-0.51 m mean error (docs/localization.md); the paper's own, 0.31-0.37 m."),
     P("PDA_REPLAN_MAX", "int32", 3, 0, 50, "",
       "Emergency-spot re-plans allowed in one approach (someone at the spot or under the vehicle); then the "
       "vehicle holds at the safe height until the zone clears (not with the battery low: it goes on planning)."),

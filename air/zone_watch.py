@@ -2,9 +2,11 @@
 the persons in it or heading into it, and the hidden persons it keeps.
 
 Xc: the pad; "in the zone": within ``r_scan`` of Xc, horizontally, or within
-``r_danger + danger_margin + accuracy_k * accuracy`` of it when that is larger (accuracy: PX4's
-reported horizontal position accuracy, ``default_accuracy`` while none is reported: the vehicle
-is only known to be that near the pad); a tracked person whose straight path enters the zone
+``r_danger + margin`` of it when that is larger: the margin is ``danger_margin + accuracy_k *
+hypot(accuracy, perception_accuracy)`` (accuracy: the vehicle's horizontal position accuracy, as PX4
+or the pad fix reports it, ``default_accuracy`` while none is reported: the vehicle is only known
+to be that near the pad; ``perception_accuracy``: how far a person may be from where the pad puts
+them; the two errors are independent, so their root sum of squares); a tracked person whose straight path enters the zone
 within ``ZONE_HORIZON_S`` (about a climb out of the props' reach), walking faster than
 ``ZONE_MIN_SPEED_MPS``, counts as in it.
 A person no longer reported who was last seen in the zone did not walk out of the camera's view:
@@ -42,8 +44,10 @@ class ZoneWatch:
         return self._config.default_accuracy if vehicle.horizontal_accuracy is None else vehicle.horizontal_accuracy
 
     def margin(self, vehicle: VehicleSnapshot) -> float:
-        """What a landing keeps from people beyond r_danger: the perception margin plus k * accuracy."""
-        return self._config.danger_margin + self._config.accuracy_k * self.accuracy(vehicle)
+        """What a landing keeps from people beyond r_danger: the perception margin plus k times the
+        vehicle's and the people's horizontal uncertainty together."""
+        cfg = self._config
+        return cfg.danger_margin + cfg.accuracy_k * math.hypot(self.accuracy(vehicle), cfg.perception_accuracy)
 
     def radius(self, vehicle: VehicleSnapshot) -> float:
         return max(self._config.r_scan, self._config.r_danger + self.margin(vehicle))

@@ -233,3 +233,29 @@ def test_no_ground_contact_in_the_first_second_of_a_descent() -> None:
     assert m.state is State.LANDING
     d = rig.step(18.5, FeedSnapshot(False, "no pad status"), pos=(-1.0, 0.0, -0.375))  # estimate low, at rest
     assert m.state is State.HOLD and causes(d) == ["feed_unknown"]
+
+
+def test_a_vehicle_blown_off_the_target_holds_its_height_until_it_is_back_over_it() -> None:
+    m = Mission(config())
+    rig = landing_on_pad(m)  # descending from the pre-landing point (1 m) at t = 3.25
+    assert rig.step(3.5, pos=(0.1, 0.0, -0.9)).setpoint == down(-0.875)  # 0.10 m off: within the bound
+    d = rig.step(3.75, pos=(0.2, 0.05, -0.8))  # a gust: 0.21 m off at 0.8 m
+    assert d.setpoint == Setpoint((0.0, 0.0, -0.8)) and causes(d) == ["descent_align"]
+    assert rig.step(4.25, pos=(0.1, 0.0, -0.8)).setpoint == Setpoint((0.0, 0.0, -0.8))  # not back yet
+    assert not m.on_ground  # holding on purpose is not the ground stopping it
+    d = rig.step(4.5, pos=(0.05, 0.0, -0.8))
+    assert causes(d) == ["descent_aligned"] and d.events[0].data == {"off_m": 0.05, "paused_s": 0.75}
+    assert d.setpoint == down(-0.8)  # the ramp starts again from where it held
+    assert rig.step(5.0, pos=(0.3, 0.0, -0.45)).setpoint == down(-0.55)  # below the floor: committed
+
+
+def test_alignment_pauses_are_bounded_and_never_taken_with_the_battery_low() -> None:
+    m = Mission(config())
+    rig = landing_on_pad(m)
+    rig.step(3.5, pos=(0.3, 0.0, -0.9))
+    d = rig.step(7.5, pos=(0.3, 0.0, -0.9))  # 4 s off the target in a steady wind: descend anyway
+    assert causes(d) == ["descent_aligned"] and d.setpoint == down(-0.9)
+    assert rig.step(8.0, pos=(0.3, 0.0, -0.8)).setpoint == down(-0.65)  # no second pause
+    n = Mission(config())
+    rig = landing_on_pad(n)
+    assert rig.step(3.5, pos=(0.3, 0.0, -0.9), battery=0.1, low=True).setpoint == down(-0.875)

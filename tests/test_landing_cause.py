@@ -35,7 +35,7 @@ GO_CAUSES = (
 )
 # Every slug passed to MissionLog.note (and MissionCommands' note: command_failed).
 NOTE_CAUSES = (
-    "touchdown", "motor_stop",  # air/descent.py
+    "touchdown", "motor_stop", "descent_align", "descent_aligned",  # air/descent.py
     "px4_link_back", "px4_link_lost", "airborne_start_takeback", "stream_start", "takeoff_abort_failed",
     "takeoff_abort", "waypoint_reached",  # air/flight.py
     "spot_chosen", "spot_infeasible",  # air/landing_spot.py

@@ -3,6 +3,8 @@ with PX4's reported position accuracy, the safe height, and the cap on emergency
 
 from __future__ import annotations
 
+import pytest
+
 from air.mission import Mission
 from air.mission_types import FeedSnapshot, Person, Setpoint, State
 from tests.mission_rig import (
@@ -335,3 +337,13 @@ def test_set_param_is_not_fooled_by_an_old_value_still_in_flight() -> None:
     link.vehicle = vehicle
     assert vehicle.set_param("COM_OBL_RC_ACT", 5, timeout_s=2.0) == 5  # the stale 0 did not end the wait
     assert link.sets == 2
+
+
+def test_the_margin_covers_the_vehicle_and_the_people_as_the_root_sum_of_squares() -> None:
+    # PX4 (or the pad fix) says 0.3 m, the pad's person positions are good to 0.4 m: k * 0.5 m more
+    solver = FakeSolver(ok(-1.0, 0.0))
+    m = Mission(config(hover_timeout_s=0.6, accuracy_k=2.0, perception_accuracy=0.4), solver=solver)
+    rig = _hover_with_accuracy(m, 0.3, 0.25)
+    rig.step(3.0, people((1.0, 0.0)), pos=RETREAT_PT)
+    rig.step(3.5, people((1.0, 0.0)), pos=(0.0, 0.0, -2.75))
+    assert [p.r_danger for p in solver.problems] == [pytest.approx(0.5 + 0.3 + 2.0 * 0.5)]
