@@ -137,10 +137,12 @@ def _summary(rows: list[dict[str, Any]], wall_s: float) -> dict[str, Any]:
         "by_rule_after_takeoff": dict(sorted(Counter(k for keys in flight for k in keys).items())),
         "runs_by_rule": {k: [r["index"] for r, keys in zip(rows, rules) if k in keys][:10] for k in sorted(by_rule)},
         "safety_runs": [r["index"] for r in unsafe],
-        "touchdown_error_true_m": error_stats([r["touchdown_error_m"] for r in rows
-                                               if r.get("touchdown_error_m") is not None]),
+        # landings the air unit flew to their end (not PX4's failsafe's nor a pilot's)
+        "touchdown_error_true_m": error_stats([r["touchdown_error_m"] for r in rows if r["outcome"] == "landed"
+                                               and r.get("touchdown_error_m") is not None]),
         "touchdown_estimate_error_m": error_stats([r["touchdown_estimate_error_m"] for r in rows
-                                                   if r.get("touchdown_estimate_error_m") is not None]),
+                                                   if r["outcome"] == "landed"
+                                                   and r.get("touchdown_estimate_error_m") is not None]),
         "advisories_by_rule": dict(sorted(Counter(rule_of(a) for r in rows for a in r.get("advisories", ())).items())),
         "wall_s": round(wall_s, 2),
         "violations": sum(bool(r["violations"]) for r in rows),
