@@ -28,9 +28,16 @@ the touchdown and the disarm.
   height until it is back within ``ALIGN_RESUME_M``; then the ramp starts again from there. The
   pauses of one descent last ``ALIGN_MAX_S`` at most, and none is taken with the battery low.
   Below the floor the descent is committed (the last half metre takes under a second).
+* Trim: PX4 holds a steady offset from its setpoint in its own estimate when its velocity estimate
+  is biased (its position loop is proportional: an offset of bias / MPC_XY_P, 0.3-0.5 m measured on
+  PX4 SITL) or the wind is steady. The ramp's north/east setpoint is the target plus an integral of
+  the horizontal error (``TRIM_GAIN`` per second, errors under ``TRIM_WITHIN_M``, at most
+  ``TRIM_MAX_M``), so the vehicle itself comes over the target.
 """
 
 from __future__ import annotations
+
+import math
 
 from air.dwell import Dwell
 from air.mission_commands import CommandBook
@@ -49,6 +56,9 @@ ALIGN_FLOOR_M = 0.5
 ALIGN_PAUSE_M = 0.15
 ALIGN_RESUME_M = 0.07
 ALIGN_MAX_S = 4.0
+TRIM_GAIN = 0.5  # 1/s
+TRIM_WITHIN_M = 1.0
+TRIM_MAX_M = 0.5
 
 
 class Descent:
@@ -70,6 +80,8 @@ class Descent:
         self._paused_at: float | None = None  # an alignment pause's start, and its height (D)
         self._paused_d = 0.0
         self._paused_s = 0.0  # this descent's pauses so far
+        self._trim = (0.0, 0.0)  # added to the target's north/east (see the module docstring)
+        self._trim_t: float | None = None
 
     @property
     def on_ground(self) -> bool:
@@ -101,6 +113,7 @@ class Descent:
         self._touchdown_at = None
         self._contact = False
         self._paused_at, self._paused_s = None, 0.0
+        self._trim, self._trim_t = (0.0, 0.0), None
 
     def start_px4(self, vehicle: VehicleSnapshot, *, stream_until_accepted: bool) -> None:
         assert vehicle.position is not None
@@ -184,13 +197,30 @@ class Descent:
             if self._px4_streams and not accepted and self._touchdown_at is None:
                 return Setpoint(self._stream_point)
             return None
-        if vehicle is not None and self._aligning(vehicle):
-            return Setpoint((north, east, self._paused_d))
+        if vehicle is not None:
+            north, east = self._trimmed(vehicle)
+            if self._aligning(vehicle):
+                return Setpoint((north, east, self._paused_d))
         ground_d = self._geometry.require_centre()[2]
         ramp_s = self._ramp.elapsed(self._log.t) or 0.0
         speed = self._config.landing_speed
         depth = min(ground_d, self._ramp_from_d + speed * ramp_s)  # only a held setpoint uses it
         return Setpoint((north, east, depth), velocity=(0.0, 0.0, speed), down_by_velocity=True)
+
+    def _trimmed(self, vehicle: VehicleSnapshot) -> Point2:
+        """The target plus the integral of the vehicle's horizontal error from it."""
+        assert self._target is not None
+        t, (tn, te) = self._log.t, self._target
+        if vehicle.position is not None and not self.on_ground:
+            en, ee = tn - vehicle.position[0], te - vehicle.position[1]
+            dt = 0.0 if self._trim_t is None else max(0.0, t - self._trim_t)
+            if math.hypot(en, ee) < TRIM_WITHIN_M:
+                n, e = self._trim[0] + TRIM_GAIN * en * dt, self._trim[1] + TRIM_GAIN * ee * dt
+                size = math.hypot(n, e)
+                scale = 1.0 if size <= TRIM_MAX_M else TRIM_MAX_M / size
+                self._trim = (n * scale, e * scale)
+            self._trim_t = t
+        return (tn + self._trim[0], te + self._trim[1])
 
     def _aligning(self, vehicle: VehicleSnapshot) -> bool:
         """Whether the descent pauses to come back over its target (see the module docstring)."""

@@ -3,6 +3,8 @@ zone, spot radius, people heading for the spot); link loss and ground contact.""
 
 from __future__ import annotations
 
+import pytest
+
 from air.mission import Mission
 from air.approach import MotionEstimator
 from air.mission_types import CommandKind, CommandRequest, Decision, FeedSnapshot, Person, Setpoint, State, VehicleSnapshot
@@ -235,27 +237,39 @@ def test_no_ground_contact_in_the_first_second_of_a_descent() -> None:
     assert m.state is State.HOLD and causes(d) == ["feed_unknown"]
 
 
+def _is(setpoint: Setpoint, north: float, east: float, d: float, *, descending: bool) -> bool:
+    """``setpoint`` holds (north, east) (to 1e-9) and either descends (``d``: where a held one stops)
+    or holds the height ``d``."""
+    ok = setpoint.position == pytest.approx((north, east, d), abs=1e-9)
+    if descending:
+        return ok and setpoint.velocity == (0.0, 0.0, 0.5) and setpoint.down_by_velocity
+    return ok and setpoint.velocity is None and not setpoint.down_by_velocity
+
+
 def test_a_vehicle_blown_off_the_target_holds_its_height_until_it_is_back_over_it() -> None:
+    # The north/east setpoint is the target plus the trim: 0.5/s times the error, integrated.
     m = Mission(config())
     rig = landing_on_pad(m)  # descending from the pre-landing point (1 m) at t = 3.25
-    assert rig.step(3.5, pos=(0.1, 0.0, -0.9)).setpoint == down(-0.875)  # 0.10 m off: within the bound
+    assert _is(rig.step(3.5, pos=(0.1, 0.0, -0.9)).setpoint, -0.0125, 0.0, -0.875, descending=True)  # 0.10 m off
     d = rig.step(3.75, pos=(0.2, 0.05, -0.8))  # a gust: 0.21 m off at 0.8 m
-    assert d.setpoint == Setpoint((0.0, 0.0, -0.8)) and causes(d) == ["descent_align"]
-    assert rig.step(4.25, pos=(0.1, 0.0, -0.8)).setpoint == Setpoint((0.0, 0.0, -0.8))  # not back yet
+    assert _is(d.setpoint, -0.0375, -0.00625, -0.8, descending=False) and causes(d) == ["descent_align"]
+    assert _is(rig.step(4.25, pos=(0.1, 0.0, -0.8)).setpoint, -0.0625, -0.00625, -0.8, descending=False)
     assert not m.on_ground  # holding on purpose is not the ground stopping it
     d = rig.step(4.5, pos=(0.05, 0.0, -0.8))
     assert causes(d) == ["descent_aligned"] and d.events[0].data == {"off_m": 0.05, "paused_s": 0.75}
-    assert d.setpoint == down(-0.8)  # the ramp starts again from where it held
-    assert rig.step(5.0, pos=(0.3, 0.0, -0.45)).setpoint == down(-0.55)  # below the floor: committed
+    assert _is(d.setpoint, -0.06875, -0.00625, -0.8, descending=True)  # the ramp starts again from there
+    d = rig.step(5.0, pos=(0.3, 0.0, -0.45))
+    assert _is(d.setpoint, -0.14375, -0.00625, -0.55, descending=True) and causes(d) == []  # below the floor
 
 
-def test_alignment_pauses_are_bounded_and_never_taken_with_the_battery_low() -> None:
+def test_alignment_pauses_are_bounded_the_trim_too_and_no_pause_with_the_battery_low() -> None:
     m = Mission(config())
     rig = landing_on_pad(m)
-    rig.step(3.5, pos=(0.3, 0.0, -0.9))
-    d = rig.step(7.5, pos=(0.3, 0.0, -0.9))  # 4 s off the target in a steady wind: descend anyway
-    assert causes(d) == ["descent_aligned"] and d.setpoint == down(-0.9)
-    assert rig.step(8.0, pos=(0.3, 0.0, -0.8)).setpoint == down(-0.65)  # no second pause
+    assert _is(rig.step(3.5, pos=(0.3, 0.0, -0.9)).setpoint, -0.0375, 0.0, -0.9, descending=False)
+    d = rig.step(7.5, pos=(0.3, 0.0, -0.9))  # 4 s off the target: descend anyway; the trim stops at 0.5 m
+    assert causes(d) == ["descent_aligned"] and _is(d.setpoint, -0.5, 0.0, -0.9, descending=True)
+    assert _is(rig.step(8.0, pos=(0.3, 0.0, -0.8)).setpoint, -0.5, 0.0, -0.65, descending=True)  # no second pause
     n = Mission(config())
     rig = landing_on_pad(n)
-    assert rig.step(3.5, pos=(0.3, 0.0, -0.9), battery=0.1, low=True).setpoint == down(-0.875)
+    d = rig.step(3.5, pos=(0.3, 0.0, -0.9), battery=0.1, low=True)
+    assert _is(d.setpoint, -0.0375, 0.0, -0.875, descending=True)

@@ -33,7 +33,7 @@ def test_emergency_landing_flies_to_the_spot_and_lands_there() -> None:
                                                                "height: descending")
     down = {"velocity": (0.0, 0.0, 0.5), "down_by_velocity": True}
     assert d.setpoint == Setpoint((-1.0, 0.0, -2.5), **down)
-    assert rig.step(21.0, people((0.0, 0.0))).setpoint == Setpoint((-1.0, 0.0, -1.0), **down)
+    assert rig.step(21.0, people((0.0, 0.0)), pos=(-1.0, 0.0, -1.0)).setpoint == Setpoint((-1.0, 0.0, -1.0), **down)
     assert m.state is State.LANDING  # the pad zone is not the spot's business: only r_danger around the spot
     d = rig.step(23.0, people((0.0, 0.0)), landed=1, pos=(-1.0, 0.0, 0.0))
     assert kinds(d) == [DISARM] and d.setpoint == Setpoint((-1.0, 0.0, 0.0), **down)  # never below the ground
