@@ -167,11 +167,12 @@ def build_yolo_detector(weights: str | Path, *, backend: str = "onnx", input_siz
         if path.suffix == ".onnx":
             if backend == "torch":
                 raise DetectorUnavailable("an .onnx file runs on the onnx or tensorrt backend, not torch")
+            _check_record(path)  # before any backend: TensorRT would take a QDQ file as it is
             runtime = bk.TensorRTBackend(path) if backend == "tensorrt" else bk.OnnxBackend(path, threads=threads)
             fixed = runtime.input_hw
             if fixed is not None and fixed != (input_size, input_size):
                 raise DetectorUnavailable(
-                    f"{path.name} takes {fixed[1]}x{fixed[0]} input but PDG_INPUT_SIZE is {input_size}: "
+                    f"{path} takes {fixed[1]}x{fixed[0]} input but PDG_INPUT_SIZE is {input_size}: "
                     f"set PDG_INPUT_SIZE={fixed[0]} or use a model exported at {input_size}")
         elif path.suffix in WEIGHT_SUFFIXES:
             from ground.detector.model.convert import load_weights
@@ -191,6 +192,18 @@ def build_yolo_detector(weights: str | Path, *, backend: str = "onnx", input_siz
         raise DetectorUnavailable(f"{path}: {exc}") from exc
     crop = CircleCrop.for_camera(camera) if camera is not None else None
     return YoloDetector(inner, crop=crop, name=f"yolo/{runtime.name}")
+
+
+def _check_record(path: Path) -> None:
+    """Refuse a quantized file without the calibration record that names it (the reason, one line)."""
+    try:
+        from ground.detector.inference.quantize import QuantizedModelError, check_quantized
+    except ImportError:
+        return  # the check runs again in OnnxBackend where onnxruntime is there
+    try:
+        check_quantized(path)
+    except QuantizedModelError as exc:
+        raise DetectorUnavailable(str(exc)) from exc
 
 
 def _exported(model: Any, input_size: int, backend: str, bk: Any, threads: int | None) -> Any:

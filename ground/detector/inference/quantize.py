@@ -31,6 +31,8 @@ METHODS = ("minmax", "entropy", "percentile")
 # logits feed the sigmoid and the box exponent, where uint8 steps cost near-person AP, and its
 # convolutions are a tiny part of the work.
 HEAD_PREFIX = "/model.77/"
+# What a calibration record must hold for its model to be loaded.
+RECORD_KEYS = ("int8_sha256", "fp32_sha256", "input_size", "data_command", "frames", "method")
 
 
 class QuantizedModelError(ValueError):
@@ -58,33 +60,53 @@ def is_quantized(model: Any) -> bool:
 def check_quantized(path: str | Path) -> dict[str, Any] | None:
     """The calibration record of a quantized ONNX file (None for a float model).
 
-    Raises :class:`QuantizedModelError` when the file is quantized and its record is missing,
-    unreadable, or names another file (SHA-256).
+    Raises :class:`QuantizedModelError`, naming the paths, when the file is not a readable ONNX
+    model, or is quantized and its record is missing, unreadable, lacks one of ``RECORD_KEYS``,
+    names another file (SHA-256) or another input size.
     """
     p = Path(path)
+    hw: tuple[int, int] | None = None
     try:
         import onnx
     except ImportError:  # a deployment with onnxruntime only: the operator names are plain bytes
         if not any(op.encode() in p.read_bytes() for op in ("QuantizeLinear", "QLinearConv")):
             return None
     else:
-        if not is_quantized(onnx.load(str(p), load_external_data=False)):
+        try:
+            model = onnx.load(str(p), load_external_data=False)
+        except Exception as exc:  # protobuf's DecodeError derives from Exception only
+            raise QuantizedModelError(f"{p}: not a readable ONNX model ({type(exc).__name__}: {exc})") from exc
+        if not is_quantized(model):
             return None
+        hw = _fixed_hw(model)
     rec_path = record_path(p)
     if not rec_path.is_file():
-        raise QuantizedModelError(f"{p.name} is a quantized model without its calibration record "
-                                  f"({rec_path.name}); refusing it")
+        raise QuantizedModelError(f"{p} is a quantized model without its calibration record "
+                                  f"({rec_path} is missing); refusing it")
     try:
         record = json.loads(rec_path.read_text())
+        missing = [k for k in RECORD_KEYS if k not in record]
+        if missing:
+            raise KeyError(", ".join(missing))
         want = str(record["int8_sha256"])
     except (ValueError, KeyError, TypeError) as exc:
-        raise QuantizedModelError(f"{rec_path.name}: unreadable calibration record ({exc}); refusing "
-                                  f"{p.name}") from exc
+        raise QuantizedModelError(f"{rec_path}: unreadable calibration record ({type(exc).__name__}: {exc}); "
+                                  f"refusing {p}") from exc
     got = sha256(p)
     if got != want:
-        raise QuantizedModelError(f"{p.name}: SHA-256 {got[:12]}... does not match its calibration record "
-                                  f"({want[:12]}...); the file is not the one calibrated; refusing it")
+        raise QuantizedModelError(f"{p}: SHA-256 {got[:12]}... does not match its calibration record "
+                                  f"{rec_path} ({want[:12]}...); the file is not the one calibrated; refusing it")
+    if hw is not None and list(record["input_size"]) != list(hw):
+        raise QuantizedModelError(f"{p} takes {hw[1]}x{hw[0]} input but its calibration record {rec_path} "
+                                  f"says {record['input_size']}; refusing it")
     return record
+
+
+def _fixed_hw(model: Any) -> tuple[int, int] | None:
+    dims = model.graph.input[0].type.tensor_type.shape.dim
+    if len(dims) == 4 and dims[2].dim_value and dims[3].dim_value:
+        return int(dims[2].dim_value), int(dims[3].dim_value)
+    return None
 
 
 def float_model(path: str | Path) -> Any:
@@ -118,10 +140,10 @@ def float_model(path: str | Path) -> Any:
 
 
 def input_hw(model: Any) -> tuple[int, int]:
-    dims = model.graph.input[0].type.tensor_type.shape.dim
-    if not (dims[2].dim_value and dims[3].dim_value):
+    hw = _fixed_hw(model)
+    if hw is None:
         raise ValueError("the model has no fixed input size; export it at one size (--img) to quantize")
-    return int(dims[2].dim_value), int(dims[3].dim_value)
+    return hw
 
 
 def calibration_images(root: str | Path, split: str, count: int) -> list[Path]:
