@@ -28,3 +28,17 @@ def test_timed_returns_a_median():
     calls = []
     sec = _timed(lambda: calls.append(1), min_runs=5, min_seconds=0.0)
     assert len(calls) == 6 and sec >= 0.0
+
+
+def test_cpu_seconds_counts_the_calling_threads_work_not_its_sleep():
+    import time
+
+    from panodock.harness.bench.detector import cpu_seconds
+
+    def busy():
+        t0 = time.thread_time()
+        while time.thread_time() - t0 < 0.004:
+            pass
+
+    got = cpu_seconds({"sleep": lambda: time.sleep(0.02), "busy": busy}, rounds=3)
+    assert got["sleep"] < 0.003 and 0.004 <= got["busy"] < 0.02

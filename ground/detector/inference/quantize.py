@@ -2,14 +2,16 @@
 
 :func:`quantize_detector` folds the fp32 file's fp16-stored weights back to float32, quantizes it
 with ``onnxruntime.quantization.quantize_static`` (QDQ format, per-channel int8 weights, uint8
-activations) on letterboxed frames of a rendered synthetic data set, and writes, next to the int8
-file, a calibration record (``<model>.calibration.json``): the command that renders the frames,
-its seed, the frame count, the method, and the SHA-256 of the fp32 source and of the int8 file.
-The head (detection convolutions, sigmoid, grid and anchor arithmetic) stays in float32.
+activations) on letterboxed frames of a rendered synthetic data set, optionally a second time with
+each concatenation's inputs at the concatenation's scale (:func:`concat_overrides`, so that the int8
+concatenation copies), and writes, next to the int8 file, a calibration record
+(``<model>.calibration.json``): the command that renders the frames, its seed, the frame count, the
+method, the float nodes, and the SHA-256 of the fp32 source and of the int8 file. The head
+(detection convolutions, sigmoid, grid and anchor arithmetic) stays in float32.
 
 :func:`check_quantized` is what loaders call: a file with quantization operators must have its
-record beside it, and the record's SHA-256 must be the file's; otherwise :class:`QuantizedModelError`
-says why. Needs onnx and onnxruntime (no torch).
+record beside it, and the record's SHA-256 and input size must be the file's; otherwise
+:class:`QuantizedModelError` says why, naming the paths. Needs onnx and onnxruntime (no torch).
 """
 
 from __future__ import annotations
@@ -31,6 +33,8 @@ METHODS = ("minmax", "entropy", "percentile")
 # logits feed the sigmoid and the box exponent, where uint8 steps cost near-person AP, and its
 # convolutions are a tiny part of the work.
 HEAD_PREFIX = "/model.77/"
+# The first convolution sees the image's 3 channels, too few for the int8 kernels to beat float.
+FIRST_PREFIX = "/model.0/"
 # What a calibration record must hold for its model to be loaded.
 RECORD_KEYS = ("int8_sha256", "fp32_sha256", "input_size", "data_command", "frames", "method")
 
@@ -189,10 +193,39 @@ class _Reader:
         self._it = iter(self.batches)
 
 
+def concat_overrides(float_model_: Any, quantized: Any, skip: Sequence[str] = ()) -> dict[str, list[dict[str, Any]]]:
+    """Quantization overrides giving each concatenation's LeakyRelu inputs the scale and zero point
+    of the concatenation's own output in ``quantized`` (a first pass): the int8 concatenation is
+    then a copy rather than a requantization of each input. Nodes named in ``skip`` are left alone."""
+    from onnx import numpy_helper
+
+    inits = {i.name: i for i in quantized.graph.initializer}
+    qparams = {n.input[0]: (numpy_helper.to_array(inits[n.input[1]]), numpy_helper.to_array(inits[n.input[2]]))
+               for n in quantized.graph.node
+               if n.op_type == "QuantizeLinear" and n.input[1] in inits and n.input[2] in inits}
+    producer = {o: n for n in float_model_.graph.node for o in n.output}
+    overrides: dict[str, list[dict[str, Any]]] = {}
+    for node in float_model_.graph.node:
+        if node.op_type != "Concat" or node.name in skip or node.output[0] not in qparams:
+            continue
+        scale, zero = qparams[node.output[0]]
+        for t in node.input:
+            src = producer.get(t)
+            if src is not None and src.op_type == "LeakyRelu" and src.name not in skip and t not in overrides:
+                overrides[t] = [{"scale": np.asarray(scale, np.float32), "zero_point": np.asarray(zero, np.uint8)}]
+    return overrides
+
+
 def quantize_detector(fp32_path: str | Path, out_path: str | Path, *, images: Sequence[Path],
                       method: str = "percentile", data_command: str = "", seed: int | None = None,
-                      percentile: float = 99.99, quantize_head: bool = False) -> dict[str, Any]:
-    """Write the int8 (QDQ) model and its calibration record; returns the record."""
+                      percentile: float = 99.999, quantize_head: bool = False, float_first: bool = False,
+                      share_concat: bool = False) -> dict[str, Any]:
+    """Write the int8 (QDQ) model and its calibration record; returns the record.
+
+    ``float_first`` keeps the first convolution (3 input channels, for which the int8 kernels are
+    slower than the float ones) in float32; ``share_concat`` quantizes twice, the second time with
+    each concatenation's inputs at its output's scale (:func:`concat_overrides`).
+    """
     import tempfile
 
     import onnx
@@ -207,21 +240,34 @@ def quantize_detector(fp32_path: str | Path, out_path: str | Path, *, images: Se
     model = float_model(src)
     hw = input_hw(model)
     batches = list(letterboxed(images, hw))
-    excluded = [] if quantize_head else [n.name for n in model.graph.node if n.name.startswith(HEAD_PREFIX)]
+    prefixes = (() if quantize_head else (HEAD_PREFIX,)) + ((FIRST_PREFIX,) if float_first else ())
+    excluded = [n.name for n in model.graph.node if n.name.startswith(prefixes)] if prefixes else []
     extra: dict[str, Any] = {"ActivationSymmetric": False, "WeightSymmetric": True}
     if method == "percentile":
         extra["CalibPercentile"] = percentile
+    calibrate = {"minmax": CalibrationMethod.MinMax, "entropy": CalibrationMethod.Entropy,
+                 "percentile": CalibrationMethod.Percentile}[method]
     with tempfile.TemporaryDirectory() as tmp:
         plain = Path(tmp) / "float.onnx"
         prep = Path(tmp) / "prep.onnx"
         onnx.save(model, str(plain))
         quant_pre_process(str(plain), str(prep), skip_symbolic_shape=False)
-        quantize_static(str(prep), str(out), _Reader(model.graph.input[0].name, batches),
-                        quant_format=QuantFormat.QDQ, per_channel=True, activation_type=QuantType.QUInt8,
-                        weight_type=QuantType.QInt8, reduce_range=False, nodes_to_exclude=excluded,
-                        calibrate_method={"minmax": CalibrationMethod.MinMax, "entropy": CalibrationMethod.Entropy,
-                                          "percentile": CalibrationMethod.Percentile}[method],
-                        extra_options=extra)
+
+        def run(dst: Path, options: dict[str, Any]) -> None:
+            quantize_static(str(prep), str(dst), _Reader(model.graph.input[0].name, batches),
+                            quant_format=QuantFormat.QDQ, per_channel=True, activation_type=QuantType.QUInt8,
+                            weight_type=QuantType.QInt8, reduce_range=False, nodes_to_exclude=excluded,
+                            calibrate_method=calibrate, extra_options=options)
+
+        if share_concat:
+            first = Path(tmp) / "first_pass.onnx"
+            run(first, extra)
+            shared = concat_overrides(onnx.load(str(prep)), onnx.load(str(first)), excluded)
+            run(out, {**extra, "TensorQuantOverrides": shared})
+        else:
+            run(out, extra)
+    floats = (["the head (its three 1x1 detection convolutions and the decode)"] if not quantize_head else []) + \
+        (["the first convolution and its activation"] if float_first else [])
     record = {
         "model": out.name,
         "source": src.name,
@@ -235,8 +281,8 @@ def quantize_detector(fp32_path: str | Path, out_path: str | Path, *, images: Se
         "method": method,
         "percentile": percentile if method == "percentile" else None,
         "format": "QDQ, per-channel symmetric int8 weights, asymmetric uint8 activations",
-        "float_nodes": "the head (its three 1x1 detection convolutions and the decode)"
-        if not quantize_head else "none",
+        "float_nodes": "; ".join(floats) or "none",
+        "concat_inputs": "at their concatenation's output scale (second pass)" if share_concat else "own scales",
     }
     record_path(out).write_text(json.dumps(record, indent=2) + "\n")
     return record

@@ -16,11 +16,16 @@ from pathlib import Path
 
 WEIGHTS = Path(__file__).resolve().parents[1] / "weights"
 CALIB_SEED = 1001
-CALIB_ARGS = ("--frames", "200", "--size", "416", "--seed", str(CALIB_SEED), "--recordings", "10",
+# 48 recordings (47 in the train split): enough scenes for the rare large activations of the
+# coarse levels (near people) to be in the calibration set; 9 recordings missed them.
+CALIB_RECORDINGS = 48
+CALIB_ARGS = ("--frames", "480", "--size", "416", "--seed", str(CALIB_SEED), "--recordings", str(CALIB_RECORDINGS),
               "--test-recordings", "1", "--fps", "2")
-CALIB_FRAMES = 64
-CALIB_METHOD = "percentile"
-CALIB_PERCENTILE = 99.99
+CALIB_FRAMES = 128
+CALIB_METHOD = "minmax"
+CALIB_PERCENTILE = 99.999
+FLOAT_FIRST = False
+SHARE_CONCAT = True
 
 
 def calibration_command() -> str:
@@ -32,7 +37,7 @@ def render_calibration_set(out: Path) -> Path:
     from ground.synth.generate import SynthConfig, generate
     from panodock.fisheye import DEFAULT_FOV_DEG
 
-    config = SynthConfig(frames=200, seed=CALIB_SEED, recordings=10, test_recordings=1, val_recordings=0,
+    config = SynthConfig(frames=480, seed=CALIB_SEED, recordings=CALIB_RECORDINGS, test_recordings=1, val_recordings=0,
                          scene=None, people=(1, 4), size=(416, 416), fps=2.0, fov_deg=DEFAULT_FOV_DEG,
                          model="equidistant", distractors=True, min_visibility=0.2)
     generate(config, out)
@@ -47,6 +52,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--data", default=None, help="an already rendered calibration set (default: render it)")
     p.add_argument("--frames", type=int, default=CALIB_FRAMES)
     p.add_argument("--method", default=CALIB_METHOD, choices=("minmax", "entropy", "percentile"))
+    p.add_argument("--percentile", type=float, default=CALIB_PERCENTILE, help="for --method percentile")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -65,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
         images = calibration_images(data, "train", args.frames)
         record = quantize_detector(fp32, out, images=images, method=args.method,
                                    data_command=calibration_command(), seed=CALIB_SEED,
-                                   percentile=CALIB_PERCENTILE)
+                                   percentile=args.percentile, float_first=FLOAT_FIRST, share_concat=SHARE_CONCAT)
     print(f"wrote {out} ({out.stat().st_size / 1e6:.1f} MB) calibrated on {record['frames']} frames "
           f"({record['method']}); record {out.stem}.calibration.json")
     return 0

@@ -9,8 +9,10 @@ by this machine's float32 matrix-multiply GFLOP/s (measured in the same run, sam
 With the shipped int8 file present, the shipped fp32 and int8 ONNX files also run interleaved
 (``fps.onnx_shipped_fp32_*``, ``fps.onnx_int8_*``; the 640 int8 model is quantized in the run from
 the shipped weights, skipped with ``--quick``): ``int8_speedup`` is int8 / fp32 at 320, and
-``int8_ap_drop`` (fp32 minus int8 AP, all and near AP50) is read from the eval JSONs committed
-beside the weights rather than re-evaluated.
+``int8_speedup_cpu`` the same ratio in CPU time of one thread (least CPU seconds per inference of
+single-threaded sessions, interleaved: what the work costs, which a CPU shared with other jobs
+stretches in wall time but hardly in CPU time), and ``int8_ap_drop`` (fp32 minus int8 AP, all and
+near AP50) is read from the eval JSONs committed beside the weights rather than re-evaluated.
 """
 
 from __future__ import annotations
@@ -129,12 +131,29 @@ def _interleaved(fns: dict[str, Any], *, rounds: int, per_round: int = 2) -> dic
     return {k: statistics.median(v) for k, v in times.items()}
 
 
+def cpu_seconds(fns: dict[str, Any], *, rounds: int, per_round: int = 2) -> dict[str, float]:
+    """Least CPU seconds of the calling thread per call of each function, taking turns (one warm-up
+    each). For single-threaded sessions, whose work runs in the calling thread: the cost of the work
+    itself, which other jobs on a shared CPU stretch in wall time but hardly in CPU time."""
+    for fn in fns.values():
+        fn()
+    best = {k: float("inf") for k in fns}
+    for _ in range(rounds):
+        for k, fn in fns.items():
+            for _ in range(per_round):
+                t0 = time.thread_time()
+                fn()
+                best[k] = min(best[k], time.thread_time() - t0)
+    return best
+
+
 def _int8_640(tmp: Path) -> Path:
     """The shipped weights exported at 640 and quantized like the 320 file (calibration ranges from
     16 frames of the same calibration command: enough for timing, not an accuracy claim)."""
     from ground.detector.inference.export import export_onnx
     from ground.detector.inference.quantize import calibration_images, quantize_detector
-    from ground.detector.inference.quantize_cli import calibration_command, render_calibration_set
+    from ground.detector.inference.quantize_cli import (
+        FLOAT_FIRST, SHARE_CONCAT, calibration_command, render_calibration_set)
     from ground.detector.model.convert import load_weights
 
     record = json.loads((INT8_320.with_name(INT8_320.stem + ".calibration.json")).read_text())
@@ -142,7 +161,8 @@ def _int8_640(tmp: Path) -> Path:
     data = render_calibration_set(tmp / "calib")
     quantize_detector(fp32, tmp / "int8_640.onnx", images=calibration_images(data, "train", 16),
                       method=record["method"], data_command=calibration_command(), seed=record["seed"],
-                      percentile=record.get("percentile") or 99.999)
+                      percentile=record.get("percentile") or 99.999, float_first=FLOAT_FIRST,
+                      share_concat=SHARE_CONCAT)
     return tmp / "int8_640.onnx"
 
 
@@ -170,6 +190,10 @@ def bench_int8(*, threads: int, quick: bool, seed: int) -> dict[str, Any]:
                                rounds=rounds if size == 320 else max(3, rounds // 3))
             out[f"onnx_shipped_fp32_{size}"] = 1.0 / sec["fp32"]
             out[f"onnx_int8_{size}"] = 1.0 / sec["int8"]
+            if size == 320:
+                a1, b1 = OnnxBackend(fp32, threads=1), OnnxBackend(int8, threads=1)
+                cpu = cpu_seconds({"fp32": lambda a=a1: a.run(x), "int8": lambda b=b1: b.run(x)}, rounds=rounds)
+                out["cpu_ms_fp32_320_1t"], out["cpu_ms_int8_320_1t"] = cpu["fp32"] * 1e3, cpu["int8"] * 1e3
     return out
 
 
@@ -217,8 +241,11 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     }
     if INT8_320.is_file():
         q = bench_int8(threads=threads, quick=quick, seed=seed)
-        result["fps"].update({k: round(v, 2) for k, v in q.items()})
+        result["fps"].update({k: round(v, 2) for k, v in q.items() if not k.startswith("cpu_ms")})
         result["int8_speedup"] = round(q["onnx_int8_320"] / q["onnx_shipped_fp32_320"], 3)
+        result["int8_cpu_ms_1t"] = {"fp32_320": round(q["cpu_ms_fp32_320_1t"], 2),
+                                    "int8_320": round(q["cpu_ms_int8_320_1t"], 2)}
+        result["int8_speedup_cpu"] = round(q["cpu_ms_fp32_320_1t"] / q["cpu_ms_int8_320_1t"], 3)
         result["int8_ap_drop"] = int8_ap_drop()
     if "cuda_fp16_320" in tiny["fps"]:
         result["fps_cuda"] = {k: round(v, 1) for k, v in tiny["fps"].items() if k.startswith("cuda")}
