@@ -38,6 +38,9 @@ TICK_HZ = 20.0
 DISARM_COMMAND = MAV_COMMANDS[CommandKind.DISARM]
 LAND_COMMAND = MAV_COMMANDS[CommandKind.LAND_HERE]
 LANDING_STATE_PERIOD_S = 0.5
+# PX4 answers each PARAM_REQUEST_READ at once when idle; a PX4 just booted on a loaded machine missed
+# all its answers for 3 s (3 of 9 real-PX4 flights refused to start): waiting on the ground is free
+PX4_PARAMS_TIMEOUT_S = 10.0
 
 
 @dataclass
@@ -90,7 +93,7 @@ class Companion:
         if not self.vehicle.wait_connected(connect_timeout_s):
             return [f"no PX4 heartbeat on {self.fcu_link.url} within {connect_timeout_s:g} s"]
         self.vehicle.request_streams()
-        px4 = self.px4_params = self.vehicle.read_params(PX4_PARAMS)
+        px4 = self.px4_params = self.vehicle.read_params(PX4_PARAMS, timeout_s=PX4_PARAMS_TIMEOUT_S)
         self.log.write({"t": self.clock.now(), "event": "px4_params", "values": px4})
         for name, (wanted, why) in REQUIRED_PX4.items():
             if name in px4 and px4[name] != wanted:  # set it, say so, and check what PX4 now holds
