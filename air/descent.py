@@ -23,7 +23,9 @@ the touchdown and the disarm.
   PX4's vertical velocity estimate drifts past 0.1 m/s for seconds while its land detector waits,
   and a stale frame then must not climb the vehicle back out. In ground contact with someone near,
   the motors are stopped at once (:meth:`Descent.stop_motors`, :mod:`air.motor_stop`).
-* Alignment: above ``ALIGN_FLOOR_M``, a vehicle blown more than ``ALIGN_PAUSE_M`` off the target
+* Alignment: surely above ``ALIGN_FLOOR_M`` (its height less PX4's reported vertical accuracy: a
+  vehicle hovering in ground effect, below the pad camera's view, only drifts), a vehicle blown
+  more than ``ALIGN_PAUSE_M`` off the target
   (horizontally, in the mission's frame: the pad's, with the pad fix) stops descending and holds its
   height until it is back within ``ALIGN_RESUME_M``; then the ramp starts again from there. The
   pauses of one descent last ``ALIGN_MAX_S`` at most, and none is taken with the battery low.
@@ -237,8 +239,9 @@ class Descent:
             self._log.note(f"back over the target ({off:.2f} m): descending again", "descent_aligned",
                            {"off_m": round(off, 3), "paused_s": round(spent, 2)})
             return False
-        height = self._geometry.require_centre()[2] - vehicle.position[2]
-        if off > ALIGN_PAUSE_M and height > ALIGN_FLOOR_M and self._paused_s < ALIGN_MAX_S \
+        vertical = self._config.default_accuracy if vehicle.vertical_accuracy is None else vehicle.vertical_accuracy
+        height = self._geometry.require_centre()[2] - vehicle.position[2]  # PX4's: off by up to ``vertical``
+        if off > ALIGN_PAUSE_M and height - vertical > ALIGN_FLOOR_M and self._paused_s < ALIGN_MAX_S \
                 and not vehicle.battery_low:
             self._paused_at, self._paused_d = t, vehicle.position[2]
             self._log.note(f"{off:.2f} m off the target at {height:.2f} m: holding the height to come back over it",
