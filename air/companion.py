@@ -39,7 +39,8 @@ DISARM_COMMAND = MAV_COMMANDS[CommandKind.DISARM]
 LAND_COMMAND = MAV_COMMANDS[CommandKind.LAND_HERE]
 LANDING_STATE_PERIOD_S = 0.5
 # PX4 answers each PARAM_REQUEST_READ at once when idle; a PX4 just booted on a loaded machine missed
-# all its answers for 3 s (3 of 9 real-PX4 flights refused to start): waiting on the ground is free
+# all its answers for 3 s (3 of 9 real-PX4 flights refused to start), and at 50 % loss each way a
+# PARAM_SET was not confirmed within 3 s: waiting on the ground is free
 PX4_PARAMS_TIMEOUT_S = 10.0
 
 
@@ -97,7 +98,7 @@ class Companion:
         self.log.write({"t": self.clock.now(), "event": "px4_params", "values": px4})
         for name, (wanted, why) in REQUIRED_PX4.items():
             if name in px4 and px4[name] != wanted:  # set it, say so, and check what PX4 now holds
-                now_value = self.vehicle.set_param(name, wanted)
+                now_value = self.vehicle.set_param(name, wanted, timeout_s=PX4_PARAMS_TIMEOUT_S)
                 self.log.write({"t": self.clock.now(), "event": "px4_param_set", "name": name, "from": px4[name],
                                 "to": wanted, "now": now_value, "reason": f"{name} {px4[name]} -> {wanted}: {why}"})
                 if now_value is not None:
