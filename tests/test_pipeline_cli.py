@@ -54,7 +54,9 @@ def test_ground_without_detector_refuses_unless_asked_then_runs_and_says_why(tmp
     assert out.returncode == 0, out.stderr
     assert "DEGRADED: detector: none configured" in out.stdout
     stats = json.loads(out.stdout.strip().splitlines()[-1])
-    assert stats["captured"] == 5 and stats["processed"] + stats["replaced"] == 5
+    # every frame is accounted for: processed, replaced by a newer one, or its result dropped at the
+    # hand-off to a sender slower than the detector (the machine under load)
+    assert stats["captured"] == 5 and stats["processed"] + stats["replaced"] + stats["handoff_dropped"] == 5
 
 
 def test_ground_on_the_synthetic_camera_writes_video_and_trajectory(tmp_path, key_file):
