@@ -365,7 +365,8 @@ class LandingZone:
         if descent.touchdown(vehicle):
             return
         if descent.in_ground_contact(vehicle):  # on the ground in all but name: climbing back out is the worse act
-            why = motor_stop_reason(vehicle, feed, self._watch.motion, self._config.r_danger + self._watch.margin(vehicle))
+            why = motor_stop_reason(vehicle, feed, self._watch.motion, self._config.r_danger + self._watch.margin(vehicle),
+                                    descent.contact_s())
             if why is not None:
                 descent.stop_motors(why)
             return

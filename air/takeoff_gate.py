@@ -16,6 +16,10 @@ up to about two margins): within ``r_scan + 2 * danger_margin`` of the pad. Befo
   over ``WINDOW_S``, long enough that a standing person's noise does not make a walker) comes
   within it in ``takeoff_horizon_s`` (the time from arming until the props are above people's
   heads);
+* before arming, nobody newly seen whose heading is not known yet (tracked for under the
+  ``WINDOW_S / 2`` the velocity fit needs) within a runner's reach of the zone
+  (``RUNNER_MPS`` over ``takeoff_horizon_s``): someone who has just come into view may be running
+  at the pad, and arming is the last decision a disarm can still undo in time;
 * all of that without a break for ``takeoff_clear_s`` (longer than an occlusion burst, so a
   person hidden for a moment is not taken for gone).
 
@@ -47,6 +51,7 @@ WINDOW_S = 2.0
 ON_GROUND_M = 0.3
 PERSIST_S = 0.3  # below this height above the pad the vehicle has not left the ground
 MIN_SPEED_MPS = 0.25
+RUNNER_MPS = 3.0
 
 
 class TakeoffGate:
@@ -89,7 +94,7 @@ class TakeoffGate:
         if self._since is None:
             self._since = t
         self.last_radius = radius = self.radius(vehicle)
-        cause, text, data = self._blocker(feed, centre, radius)
+        cause, text, data = self._blocker(feed, centre, radius, pre_arm=True)
         if cause is None:
             clear_for = self._clear.hold(True, t)
             if self._clear.enough(clear_for):
@@ -123,7 +128,8 @@ class TakeoffGate:
         self._last_cause, self._logged_at = cause, t
         return True
 
-    def _blocker(self, feed: FeedSnapshot, centre: Point3, radius: float) -> tuple[str | None, str, dict[str, Any]]:
+    def _blocker(self, feed: FeedSnapshot, centre: Point3, radius: float, *,
+                 pre_arm: bool = False) -> tuple[str | None, str, dict[str, Any]]:
         if not feed.known:
             return "feed_unknown", f"pad feed unknown ({feed.reason})", {"feed_reason": feed.reason}
         t = self._log.t
@@ -143,4 +149,9 @@ class TakeoffGate:
             if nearest <= radius:
                 return ("person_heading_in", f"person heading for the pad: within {nearest:.2f} m of it in "
                         f"{self._config.takeoff_horizon_s:g} s", {"predicted_m": r3(nearest), "track": p.track_id})
+        reach = radius + RUNNER_MPS * self._config.takeoff_horizon_s
+        for d, p in nearest_first(persons, pad) if pre_arm else ():
+            if d <= reach and self._motion.velocity(p.track_id) is None:
+                return ("person_new", f"person just seen at {d:.2f} m, heading not known yet",
+                        {"nearest_m": r3(d), "track": p.track_id})
         return None, "", {}

@@ -165,8 +165,8 @@ def test_a_descent_in_ground_contact_is_committed() -> None:
     m = Mission(config(), solver=FakeSolver(ok(-1.0, 0.0)))
     rig = descending_to_the_spot(m)
     unknown = FeedSnapshot(False, "stale (0.6 s old)")
-    d = rig.step(19.875, unknown, pos=(-1.0, 0.0, -0.0625), vel=(0.0, 0.0, 0.03125))  # stopped by the ground
-    assert m.state is State.LANDING and d.setpoint.velocity == (0.0, 0.0, 0.5)
+    d = rig.step(19.875, people(), pos=(-1.0, 0.0, -0.0625), vel=(0.0, 0.0, 0.03125))  # stopped by the ground
+    assert m.state is State.LANDING and d.setpoint.velocity == (0.0, 0.0, 0.5) and kinds(d) == []
     d = rig.step(19.9375, people((-1.25, 0.0)))  # someone at the spot: too late to climb out, the props stop
     assert m.state is State.LANDING and kinds(d) == [MOTOR_STOP]
     assert d.events[0].reason == ("person at 0.25 m of the vehicle in ground contact (within 0.80 m): stopping the "
@@ -176,6 +176,19 @@ def test_a_descent_in_ground_contact_is_committed() -> None:
 
 
 MOTOR_STOP = CommandKind.MOTOR_STOP
+
+
+def test_ground_contact_on_a_silent_pad_stops_the_motors_once_the_contact_has_held_a_second() -> None:
+    m = Mission(config(), solver=FakeSolver(ok(-1.0, 0.0)))
+    rig = descending_to_the_spot(m)
+    unknown = FeedSnapshot(False, "stale (0.6 s old)")
+    d = rig.step(19.875, unknown, pos=(-1.0, 0.0, -0.0625), vel=(0.0, 0.0, 0.03125))  # stopped by the ground
+    assert m.state is State.LANDING and kinds(d) == []  # committed: no climb out, nothing asked yet
+    assert kinds(rig.step(20.75, unknown)) == []  # 0.875 s in contact
+    d = rig.step(20.875, unknown)
+    assert m.state is State.LANDING and kinds(d) == [MOTOR_STOP]
+    assert d.events[0].reason == ("pad feed unknown (stale (0.6 s old)) with the vehicle in ground contact: nobody is "
+                                  "known clear of the props: stopping the motors (forced disarm)")
 
 
 def test_ground_contact_with_nobody_near_waits_for_px4_then_stops_the_motors_when_someone_comes() -> None:
@@ -195,7 +208,7 @@ def _grounded(t: float) -> VehicleSnapshot:
     return VehicleSnapshot(t, True, True, 6, 0, 1, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0.5, False)
 
 
-def test_motor_stop_reason_sees_someone_within_reach_or_running_in() -> None:
+def test_motor_stop_reason_sees_someone_within_reach_running_in_or_an_unknown_feed() -> None:
     motion = MotionEstimator(window_s=1.0, min_span_s=0.5)
     runner = [FeedSnapshot(True, "", (Person(-9.0 + 3.0 * k / 4, 0.0, track_id=7),)) for k in range(5)]
     for k, feed in enumerate(runner):
@@ -209,7 +222,10 @@ def test_motor_stop_reason_sees_someone_within_reach_or_running_in() -> None:
     still = FeedSnapshot(True, "", (Person(0.5, 0.5, track_id=9),))
     assert motor_stop_reason(_grounded(1.25), still, MotionEstimator(window_s=1.0, min_span_s=0.5), 0.8) == (
         "person at 0.71 m of the vehicle in ground contact (within 0.80 m)")
-    assert motor_stop_reason(_grounded(1.25), FeedSnapshot(False, "stale"), motion, 0.8) is None
+    assert motor_stop_reason(_grounded(1.25), FeedSnapshot(True, "", ()), motion, 0.8) is None  # known clear
+    assert motor_stop_reason(_grounded(1.25), FeedSnapshot(False, "stale"), motion, 0.8, 0.9) is None  # glimpsed
+    assert motor_stop_reason(_grounded(1.25), FeedSnapshot(False, "stale"), motion, 0.8, 1.0) == (
+        "pad feed unknown (stale) with the vehicle in ground contact: nobody is known clear of the props")
 
 
 def test_long_past_the_ground_a_drifting_sink_estimate_is_still_contact() -> None:

@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 
 from air.mission import Mission
-from air.mission_types import FeedSnapshot, Person, Setpoint, State
+from air.mission_types import CommandKind, FeedSnapshot, Person, Setpoint, State
 from tests.mission_rig import (
     ARM,
     OFF,
@@ -70,15 +70,39 @@ def test_arming_only_after_the_zone_has_been_clear_long_enough() -> None:
 
 def test_someone_heading_for_the_pad_blocks_arming() -> None:
     m = Mission(config())
-    rig = _to_arming(m, people((8.0, 0.0)))
-    rig.step(1.5, people((8.0, 0.0)), mode=6, sub=0)
-    t, blocked = 1.5, False
-    while t < 2.75:  # 1.6 m/s straight at the pad, still 6 m away
+    rig = Rig(m)
+
+    def walker(t: float) -> FeedSnapshot:  # 1.6 m/s straight at the pad, from 9 m
+        return people((9.0 - 1.6 * t, 0.0))
+
+    for k in range(10):
+        rig.step(k * 0.125, walker(k * 0.125))
+    assert kinds(rig.step(1.25, walker(1.25))) == [OFF]
+    m.command_result(OFF, True, 1.25)
+    t, blocked, mode = 1.25, False, {"mode": 6, "sub": 0}
+    while t < 2.75:  # still 4.6 m away at the end
         t += 0.125
-        d = rig.step(t, people((8.0 - 1.6 * (t - 1.5), 0.0)))
+        d = rig.step(t, walker(t), **mode)
+        mode = {}
         assert d.commands == ()
         blocked = blocked or "heading for the pad" in m.events[-1].reason
     assert blocked
+
+
+def test_someone_just_seen_waits_the_arming_until_their_heading_is_known() -> None:
+    m = Mission(config())
+    rig = Rig(m)
+    feed = people((8.0, 0.0))  # comes into view 8 m out at 1 s, standing
+    for t in (0.0, 1.0, 1.125):
+        rig.step(t, people() if t == 0.0 else feed)
+    assert kinds(rig.step(1.25, feed)) == [OFF]
+    m.command_result(OFF, True, 1.25)
+    t, d = 1.5, rig.step(1.5, feed, mode=6, sub=0)
+    assert d.commands == () and "person just seen at 8.00 m, heading not known yet" in m.events[-1].reason
+    while not d.commands:  # the gate's velocity fit needs 1 s of reports: standing, so arming goes on
+        t += 0.125
+        d = rig.step(t, feed)
+    assert kinds(d) == [CommandKind.ARM] and t == 2.0
 
 
 def _hover_with_accuracy(m: Mission, hacc: float, vacc: float) -> Rig:
