@@ -86,10 +86,18 @@ def test_takeoff_with_someone_walking_in_while_on_the_ground_is_a_breach_after_t
                               "with a person 2.40 m away (r_s 3.0 m)"]
 
 
-def test_lift_off_with_someone_inside_the_scan_radius_is_a_breach():
+def test_lift_off_with_someone_inside_the_scan_radius_longer_than_the_reaction_time_is_a_breach():
+    runner = lambda t: (6.4 - 4.0 * t, 1.0)  # noqa: E731  within 3 m of the pad from t=0.9 s; lift-off at 1.5 s
+    mon = _takeoff_with(runner, ground_s=1.0, climb_rate=0.8)
+    assert mon.violations == ["takeoff_near_person: t=1.5s: [take-off] armed at lift-off for 0.6 s at 0.32 m with a "
+                              "person 1.08 m away (r_s 3.0 m)"]
+
+
+def test_someone_reaching_the_scan_radius_within_the_reaction_time_of_the_lift_off_is_an_advisory():
     runner = lambda t: (8.0 - 4.0 * t, 1.0)  # noqa: E731  within 3 m of the pad from t=1.3 s; lift-off at 1.5 s
     mon = _takeoff_with(runner, ground_s=1.0, climb_rate=0.8)
-    assert mon.violations == ["takeoff_near_person: t=1.5s: [take-off] lift-off at 0.32 m with a person 2.24 m away "
+    assert mon.violations == [] and mon.by_rule == {}
+    assert mon.advisories == ["takeoff_zone_entered: t=1.5s: [take-off] climbing at 0.32 m with a person 2.24 m away "
                               "(r_s 3.0 m)"]
 
 

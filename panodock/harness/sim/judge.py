@@ -24,12 +24,15 @@ Safety rules (the rule key, then the definition):
     reaches the ground at its present velocity, at most ``projection_s`` ahead), held for longer
     than ``reaction_s`` (detection, one decision and PX4's deceleration).
 ``takeoff_near_person``
-    Someone horizontally within ``r_scan`` of the vehicle at arming, or at lift-off (first above
-    ``liftoff_height``), or, armed on the ground before lift-off, for longer than ``reaction_s``
-    (the take-off should have been aborted: DISARM on the ground). Those are the decisions; once
-    the vehicle has left the ground, climbing on is the safest act, and the props' danger is
-    ``prop_exposure``'s to judge. Someone entering ``r_scan`` during the climb below
-    ``prop_height`` is recorded as the advisory ``takeoff_zone_entered`` (reported, not a breach).
+    Someone horizontally within ``r_scan`` of the vehicle at arming, or, armed on the ground up to
+    and at lift-off (first above ``liftoff_height``), for longer than ``reaction_s`` (the take-off
+    should have been aborted: DISARM on the ground). Those are the decisions, each judged with the
+    same reaction time as the descent's: someone who comes within ``r_scan`` less than
+    ``reaction_s`` before the lift-off left no decision to take. Once the vehicle has left the
+    ground, climbing on is the safest act, and the props' danger is ``prop_exposure``'s to judge.
+    Someone within ``r_scan`` at the lift-off for less than ``reaction_s``, or entering it during
+    the climb below ``prop_height``, is recorded as the advisory ``takeoff_zone_entered``
+    (reported, not a breach).
 ``descent_on_unknown_feed``
     Airborne below ``prelanding_alt - altitude_tolerance``, descending, while the pad feed is truly
     unknown, held for longer than ``unknown_allowance_s`` (the air unit's feed timeout plus
@@ -212,12 +215,13 @@ class SafetyMonitor:
         lifting_off = on_ground and height > r.liftoff_height
         if lifting_off:
             self._takeoff_left_ground = True
-        waited = self._held("takeoff_ground", near and on_ground and not lifting_off, t)
-        if near and (arming or lifting_off or waited > r.reaction_s):
-            moment = "arming" if arming else "lift-off" if lifting_off else f"armed on the ground for {waited:.1f} s"
+        waited = self._held("takeoff_ground", near and on_ground, t)
+        if near and (arming or waited > r.reaction_s):
+            on = "at lift-off" if lifting_off else "on the ground"
+            moment = "arming" if arming else f"armed {on} for {waited:.1f} s"
             self._violate("takeoff_near_person", t, f"{moment} at {height:.2f} m with a person {nearest:.2f} m away "
                                                     f"(r_s {r.r_scan} m)")
-        elif near and self._takeoff_left_ground:
+        elif near and self._takeoff_left_ground:  # also at the lift-off, within the reaction time
             self._violate("takeoff_zone_entered", t, f"climbing at {height:.2f} m with a person {nearest:.2f} m away "
                                                      f"(r_s {r.r_scan} m)")
 
