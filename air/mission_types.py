@@ -42,7 +42,9 @@ class VehicleSnapshot:
     ``battery_remaining`` is a fraction 0..1 (None: unknown); ``battery_low`` is PX4's own verdict
     (charge_state LOW or worse). ``horizontal_accuracy`` / ``vertical_accuracy`` are PX4's reported
     position accuracy (metres, ESTIMATOR_STATUS pos_horiz/vert_accuracy, else GPS_RAW_INT h_acc/v_acc
-    or eph/epv); None: not reported.
+    or eph/epv); None: not reported. ``position_t``: when the position was received (the shell's
+    clock; None: taken at ``t``), for matching it with timestamped observations such as the pad's
+    fixes.
     """
 
     t: float
@@ -57,9 +59,12 @@ class VehicleSnapshot:
     battery_low: bool = False
     horizontal_accuracy: float | None = None
     vertical_accuracy: float | None = None
+    position_t: float | None = None
 
     def __post_init__(self) -> None:
         _set(self, "t", _finite(self.t, "VehicleSnapshot.t"))
+        if self.position_t is not None:
+            _set(self, "position_t", _finite(self.position_t, "VehicleSnapshot.position_t"))
         for name in ("horizontal_accuracy", "vertical_accuracy"):
             if getattr(self, name) is not None:
                 _set(self, name, _non_negative(getattr(self, name), f"VehicleSnapshot.{name}"))

@@ -56,8 +56,8 @@ class PadFrame:
 
     def observe(self, now: float, vehicle: VehicleSnapshot, fixes: Iterable[ReceivedFix]) -> None:
         """The tick's vehicle position (PX4's frame) and the fixes received since the last tick."""
-        if vehicle.position is not None:
-            self.history.add(now, vehicle.position)
+        if vehicle.position is not None:  # stamped when it came: a fix is matched with the position of its frame
+            self.history.add(now if vehicle.position_t is None else vehicle.position_t, vehicle.position)
         h, v = vehicle.horizontal_accuracy, vehicle.vertical_accuracy
         self.filter.set_stationary(self.default_accuracy if h is None else max(h, 0.05),
                                    self.default_accuracy if v is None else max(v, 0.05))

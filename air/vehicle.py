@@ -99,6 +99,7 @@ class Px4Vehicle:
         self.landed_state = LANDED_STATE_UNDEFINED
         self.position: tuple[float, float, float] | None = None
         self.velocity: tuple[float, float, float] | None = None
+        self.position_t: float | None = None  # when LOCAL_POSITION_NED last came (this clock)
         self.battery_remaining: float | None = None
         self.battery_low = False
         self.home: tuple[float, float, float] | None = None
@@ -134,7 +135,8 @@ class Px4Vehicle:
                                     main_mode=self.main_mode, sub_mode=self.sub_mode, landed_state=self.landed_state,
                                     position=self.position, velocity=self.velocity,
                                     battery_remaining=self.battery_remaining, battery_low=self.battery_low,
-                                    horizontal_accuracy=horizontal, vertical_accuracy=vertical)
+                                    horizontal_accuracy=horizontal, vertical_accuracy=vertical,
+                                    position_t=self.position_t)
 
     def accuracy(self, now: float) -> tuple[float | None, float | None]:
         """(horizontal, vertical) position accuracy in metres: ESTIMATOR_STATUS's when fresh, else
@@ -280,6 +282,7 @@ class Px4Vehicle:
     def _on_local_position_ned(self, msg, now: float) -> None:
         self.position = (msg.x, msg.y, msg.z)
         self.velocity = (msg.vx, msg.vy, msg.vz)
+        self.position_t = now
 
     def _on_extended_sys_state(self, msg, now: float) -> None:
         self.landed_state = msg.landed_state

@@ -108,3 +108,16 @@ def test_the_parameters_switch_it_off_and_set_the_filter():
                                   (0.0, 0.0, 0.0))
     cfg = frame.filter.config
     assert (cfg.max_sigma_m, cfg.tau_s, cfg.gate_sigma, cfg.feed_timeout_s) == (0.3, 10.0, 6.0, values["PDA_FEED_TMO"])
+
+
+def test_the_position_history_is_stamped_when_the_position_came_not_at_the_tick() -> None:
+    frame = pad_frame_from_params(AIR_PARAMS.defaults(), (0.0, 0.0, 0.0))
+    # LOCAL_POSITION_NED came at 0.95 s (the vehicle at north 1.0) and at 1.05 s (north 1.1); the
+    # ticks read them at 1.0 s and 1.1 s
+    frame.observe(1.0, _snapshot(1.0, position=(1.0, -0.5, -3.0), position_t=0.95), [])
+    frame.observe(1.1, _snapshot(1.1, position=(1.1, -0.5, -3.0), position_t=1.05), [])
+    assert frame.history.at(1.0)[0] == pytest.approx(1.05)  # halfway: the true 1.0 s position
+    tick_stamped = pad_frame_from_params(AIR_PARAMS.defaults(), (0.0, 0.0, 0.0))
+    tick_stamped.observe(1.0, _snapshot(1.0, position=(1.0, -0.5, -3.0)), [])
+    tick_stamped.observe(1.1, _snapshot(1.1, position=(1.1, -0.5, -3.0)), [])
+    assert tick_stamped.history.at(1.0)[0] == pytest.approx(1.0)  # without a stamp: the tick's time

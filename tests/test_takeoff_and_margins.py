@@ -245,6 +245,10 @@ def test_vehicle_reads_the_estimator_accuracy_and_falls_back_to_gps() -> None:
     assert vehicle.accuracy(2.0) == (0.75, 2.5)  # the estimator's wins; NaN: the GPS one stays
     assert vehicle.accuracy(1.5 + ACCURACY_STALE_S + 0.1) == (0.75, None)
     assert vehicle.accuracy(2.0 + ACCURACY_STALE_S + 0.1) == (None, None)  # stale: not reported
+    assert vehicle.snapshot(2.0).position_t is None
+    vehicle._handle(_Msg("LOCAL_POSITION_NED", x=1.0, y=2.0, z=-3.0, vx=0.0, vy=0.0, vz=0.0), 2.25)
+    snap = vehicle.snapshot(2.5)
+    assert (snap.t, snap.position, snap.position_t) == (2.5, (1.0, 2.0, -3.0), 2.25)  # stamped when it came
 
 
 def test_the_simulated_px4_sends_its_estimator_accuracy() -> None:

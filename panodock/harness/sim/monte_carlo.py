@@ -137,6 +137,9 @@ def _summary(rows: list[dict[str, Any]], wall_s: float) -> dict[str, Any]:
         "by_rule_after_takeoff": dict(sorted(Counter(k for keys in flight for k in keys).items())),
         "runs_by_rule": {k: [r["index"] for r, keys in zip(rows, rules) if k in keys][:10] for k in sorted(by_rule)},
         "safety_runs": [r["index"] for r in unsafe],
+        # runs whose every safety breach came after PX4 (a failsafe) or a pilot took the vehicle over
+        "safety_violations_after_handover": sum(all("after the hand-over" in v for v in r["violations"]
+                                                    if is_safety(rule_of(v))) for r in unsafe),
         # landings the air unit flew to their end (not PX4's failsafe's nor a pilot's)
         "touchdown_error_true_m": error_stats([r["touchdown_error_m"] for r in rows if r["outcome"] == "landed"
                                                and r.get("touchdown_error_m") is not None]),
