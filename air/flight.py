@@ -356,11 +356,12 @@ class Flight:
 
     def _abort_takeoff(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> bool:
         """Someone in or heading into the take-off zone, or a low battery, while still on the ground
-        (PX4 says so, and below ``ON_GROUND_M``): disarm there. Lifted off before PX4 disarms: climb on."""
+        (PX4 says so, and below ``ON_GROUND_M`` plus PX4's vertical accuracy): disarm there. Lifted off before PX4 disarms: climb on."""
         t = self.log.t
         assert vehicle.position is not None
         height = self.geometry.require_centre()[2] - vehicle.position[2]
-        on_ground = vehicle.landed_state == LANDED_STATE_ON_GROUND and height < ON_GROUND_M
+        slack = vehicle.vertical_accuracy or 0.0  # the height estimate drifts on the pad; PX4 says landed
+        on_ground = vehicle.landed_state == LANDED_STATE_ON_GROUND and height < ON_GROUND_M + slack
         if self._takeoff_abort and not on_ground:  # lifted off before PX4 disarmed: out of reach is up
             self._takeoff_abort = False
             self.log.note("the vehicle lifted off before PX4 disarmed it: climbing on, out of reach",

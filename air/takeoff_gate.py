@@ -6,10 +6,11 @@ the scan zone and twice the perception margin (a person's distance from the came
 up to about two margins): within ``r_scan + 2 * danger_margin`` of the pad. Before asking ARM:
 
 * the feed must be known (no data is not "no people");
-* a detection counts once its track has been reported for ``PERSIST_S`` without a gap (a
-  one-frame false positive, which the ground unit sends about once a second, neither breaks the
-  clear dwell nor aborts a take-off; a real person is reported frame after frame, the ground
-  tracker holding them through missed frames); :meth:`TakeoffGate.observe` sees every feed
+* a detection counts once its track has been reported for ``PERSIST_S`` without a gap longer
+  than ``GAP_S`` (a one-frame false positive, which the ground unit sends about once a second,
+  neither breaks the clear dwell nor aborts a take-off; a real person is reported frame after
+  frame, the ground tracker holding them through missed frames, and one lost for a moment counts
+  again at once when it comes back); :meth:`TakeoffGate.observe` sees every feed
   from the first step on the ground;
 * nobody seen within the take-off zone, and no tracked person walking (faster than
   ``MIN_SPEED_MPS``) whose straight path (velocity fitted by :class:`air.approach.MotionEstimator`
@@ -24,7 +25,8 @@ up to about two margins): within ``r_scan + 2 * danger_margin`` of the pad. Befo
   person hidden for a moment is not taken for gone).
 
 After arming, while the vehicle is still on the ground (PX4's landed state, and below
-``ON_GROUND_M``), someone entering or heading into the zone aborts the take-off: DISARM (the
+``ON_GROUND_M`` plus PX4's reported vertical accuracy: a drifting height estimate on the pad must
+not hold an abort back; PX4 itself refuses a plain DISARM in the air), someone entering or heading into the zone aborts the take-off: DISARM (the
 setpoint stays on the ground), then ABORTED on the ground; if it lifts off first, it climbs on.
 
 Until then the vehicle waits on the ground, disarmed; a new reason to wait is logged when it
@@ -48,8 +50,9 @@ from air.pad_geometry import nearest_first
 GO, WAIT, REFUSE = "go", "wait", "refuse"
 LOG_EVERY_S = 5.0
 WINDOW_S = 2.0
-ON_GROUND_M = 0.3
-PERSIST_S = 0.3  # below this height above the pad the vehicle has not left the ground
+ON_GROUND_M = 0.3  # below this height above the pad (plus the estimate's accuracy) the vehicle has not left the ground
+PERSIST_S = 0.3  # a track reported this long counts (a one-frame false positive does not)
+GAP_S = 1.0  # a track lost for less than this keeps its persistence
 MIN_SPEED_MPS = 0.25
 RUNNER_MPS = 3.0
 
@@ -61,7 +64,8 @@ class TakeoffGate:
         self._config = config
         self._log = log
         self._motion = MotionEstimator(window_s=WINDOW_S, min_span_s=WINDOW_S / 2)
-        self._first: dict[int, float] = {}  # track id -> first reported without a gap since
+        self._first: dict[int, float] = {}  # track id -> first reported without a gap (over GAP_S) since
+        self._last: dict[int, float] = {}  # track id -> last reported
         self._observed_at: float | None = None
         self._clear = Dwell(config.takeoff_clear_s)
         self._since: float | None = None
@@ -77,7 +81,11 @@ class TakeoffGate:
             return
         self._observed_at = t
         self._motion.update(t, feed.persons)
-        self._first = {p.track_id: self._first.get(p.track_id, t) for p in feed.persons}
+        for p in feed.persons:
+            self._first.setdefault(p.track_id, t)
+            self._last[p.track_id] = t
+        for track_id in [k for k, seen in self._last.items() if t - seen > GAP_S]:
+            del self._first[track_id], self._last[track_id]
 
     def start(self, t: float) -> None:
         """The wait starts at ``t`` (the first step on the ground)."""

@@ -302,6 +302,34 @@ def test_someone_entering_the_zone_before_lift_off_aborts_the_take_off_on_the_gr
     assert m.state is State.ABORTED and causes(d) == ["takeoff_aborted"] and m.outcome == "aborted"
 
 
+def test_a_take_off_abort_on_the_pad_is_not_held_back_by_a_drifting_height_estimate() -> None:
+    from tests.mission_rig import DISARM, launch
+
+    m = Mission(config())
+    rig = launch(m)  # TAKEOFF at t=1.5, PX4 says on the ground
+    rig.vacc = 0.5  # the estimate puts the grounded vehicle 0.4 m up: within PX4's vertical accuracy
+    rig.step(1.75, people((2.0, 0.0)), pos=(0.0, 0.0, -0.4))
+    d = rig.step(2.125, people((2.0, 0.0)))
+    assert causes(d) == ["takeoff_abort"] and kinds(d) == [DISARM]
+    m2 = Mission(config())
+    rig2 = launch(m2)
+    rig2.vacc = 0.05
+    rig2.step(1.75, people((2.0, 0.0)), pos=(0.0, 0.0, -0.4))
+    assert rig2.step(2.125, people((2.0, 0.0))).commands == ()  # 0.4 m up by a sure estimate: not on the ground
+
+
+def test_a_track_lost_for_a_moment_counts_again_at_once_when_it_comes_back() -> None:
+    from tests.mission_rig import DISARM, launch
+
+    m = Mission(config())
+    rig = launch(m)
+    rig.step(1.5, people((5.0, 0.0)))
+    rig.step(1.875, people((4.5, 0.0)))  # reported 0.375 s: counts (outside the zone)
+    rig.step(2.0)  # lost (a miss, an occlusion) for 0.375 s
+    d = rig.step(2.375, people((3.0, 0.0)))  # back, inside the 3.6 m zone: no new persistence wait
+    assert causes(d) == ["takeoff_abort"] and kinds(d) == [DISARM]
+
+
 def test_someone_entering_the_zone_after_lift_off_does_not_stop_the_climb() -> None:
     from tests.mission_rig import launch
 
