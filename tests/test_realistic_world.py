@@ -126,12 +126,19 @@ def test_in_most_runs_the_people_arrive_after_take_off():
     assert all(p.start_on != "start" for s in arriving for p in s.people)
 
 
-def test_an_absent_person_steps_into_the_world_at_the_trigger():
+def test_an_absent_person_steps_into_the_world_at_the_trigger_once_the_vehicle_is_up():
     person = PersonPath(1, ((0.0, 2.0, 0.0),), "PRELANDING", absent_until_trigger=True)
     world = PadWorld(Scenario(name="arrives", duration_s=30.0, people=(person, PersonPath(2, ((0.0, 4.0, 0.0),)))))
     assert world.truth(1.0) == [(2, 4.0, 0.0)]
-    world.note_state("PRELANDING", 5.0)
-    assert world.truth(4.9) == [(2, 4.0, 0.0)] and world.truth(5.0) == [(1, 2.0, 0.0), (2, 4.0, 0.0)]
+    world.note_vehicle(2.0, (0.0, 0.0, -1.0), None)
+    world.note_state("PRELANDING", 2.5)  # fired on the ground (a low battery during the take-off)
+    assert world.truth(3.0) == [(2, 4.0, 0.0)]  # not beside the spinning props
+    world.note_vehicle(4.0, (0.0, 0.0, -1.6), None)  # above 1.5 m
+    assert world.truth(3.9) == [(2, 4.0, 0.0)] and world.truth(4.0) == [(1, 2.0, 0.0), (2, 4.0, 0.0)]
+    later = PadWorld(Scenario(name="arrives", duration_s=30.0, people=(person,)))
+    later.note_vehicle(1.0, (0.0, 0.0, -2.5), None)
+    later.note_state("PRELANDING", 5.0)
+    assert later.truth(4.9) == [] and later.truth(5.0) == [(1, 2.0, 0.0)]
 
 
 def test_a_seeker_gives_up_after_its_time_and_stands_there():

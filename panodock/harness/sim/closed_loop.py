@@ -375,7 +375,8 @@ class _Recorder:
         people = [(pid, n + pad[0], e + pad[1]) for pid, n, e in self.world.truth(t)]
         unknown = not self.world.pad_sends(t) or not self.world.pad_healthy(t) or self._pad_down or (
             self.pad_proxy is not None and self.pad_proxy.silent_for(t + self.t0) > self.feed_timeout_s)
-        self.world.note_vehicle(t, (pos[0] - pad[0], pos[1] - pad[1], pos[2]), mission.target_spot if mission else None)
+        self.world.note_vehicle(t, (pos[0] - pad[0], pos[1] - pad[1], pos[2] - pad[2]),
+                                mission.target_spot if mission else None)
         self.monitor.sample(t, pos, vel, armed, [(n, e) for _, n, e in people], unknown, offboard=offboard)
         self.track.t.append(t)
         self.track.vehicle.append(pos)

@@ -13,11 +13,13 @@ import random
 from collections.abc import Mapping
 
 from panodock.persons_codec import PadPerson
-from panodock.harness.sim.scenario import Scenario, ScenarioEvent
+from panodock.harness.sim.scenario import PersonPath, Scenario, ScenarioEvent
 
 PHANTOM_TRACK_BASE = 200
 CHURN_TRACK_BASE = 100  # new ids after a track-id change: 100..189
 
+
+ARRIVE_ABOVE_M = 1.5  # an arriving person comes once the vehicle is above this (the judge's prop height)
 
 class PadWorld:
     def __init__(self, scenario: Scenario, *, seed: int = 0) -> None:
@@ -35,6 +37,7 @@ class PadWorld:
         self._ghosts: list[tuple[float, PadPerson]] = []
         self._next_churn = 0
         self._phantom_list: list[tuple[float, PadPerson]] = []
+        self._airborne_at: float | None = None  # when the vehicle first climbed above ARRIVE_ABOVE_M
 
     # -- triggers and events -------------------------------------------------------------------
     def note_state(self, state: str, t: float) -> None:
@@ -86,12 +89,14 @@ class PadWorld:
         """What the real pad knows of the vehicle (its true pose as the camera sees it, and the
         landing spot the air unit reports): people who seek the spot or the vehicle walk there.
         Call at a steady rate on a monotonic clock."""
+        if self._airborne_at is None and -position[2] > ARRIVE_ABOVE_M:
+            self._airborne_at = t
         targets = {"vehicle": (position[0], position[1]), "spot": spot if spot is not None else (0.0, 0.0)}
         for person in self.scenario.people:
             if person.seek is None:
                 continue
             start = self.trigger_time(person.start_on)
-            if start is None or t < start + person.seek_after_s:
+            if start is None or t < start + person.seek_after_s or not self._arrived(person, t):
                 continue
             last = self._seekers.get(person.id)
             if last is None:
@@ -107,6 +112,16 @@ class PadWorld:
                 n, e = n + (goal[0] - n) * step / gap, e + (goal[1] - e) * step / gap
             self._seekers[person.id] = (t, n, e)
 
+    def _arrived(self, person: PersonPath, t: float) -> bool:
+        """Whether the person is in the world at ``t``: always, or, absent until its trigger, from
+        the trigger on, once the vehicle has climbed above ``ARRIVE_ABOVE_M`` (an arrival after the
+        take-off: a trigger fired on the ground, as a low battery sends the take-off to the
+        pre-landing point, must not make a person appear beside the spinning props)."""
+        if not person.absent_until_trigger:
+            return True
+        start = self.trigger_time(person.start_on)
+        return start is not None and t >= start and self._airborne_at is not None and t >= self._airborne_at
+
     def truth(self, t: float) -> list[tuple[int, float, float]]:
         """(id, north, east) of every person in the pad frame at ``t`` (a seeker: where it is now)."""
         out = []
@@ -116,7 +131,7 @@ class PadWorld:
                 out.append((person.id, seeking[1], seeking[2]))
                 continue
             start = self.trigger_time(person.start_on)
-            if person.absent_until_trigger and (start is None or t < start):
+            if not self._arrived(person, t):
                 continue
             north, east = person.position(None if start is None else t - start)
             out.append((person.id, north, east))

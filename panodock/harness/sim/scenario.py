@@ -29,8 +29,9 @@ Monte Carlo draws around them):
   at ``"speed"`` m/s, from ``"seek_after_s"`` seconds after its ``start_on`` trigger;
 * a seeker with ``"seek_for_s"`` gives up that long after it began seeking and stands where it
   is (default: never gives up);
-* a person with ``"absent_until_trigger": true`` is not in the world before its trigger (it
-  steps into view then, at its path's first point);
+* a person with ``"absent_until_trigger": true`` is not in the world before its trigger nor
+  before the vehicle has first climbed above 1.5 m (an arrival after the take-off); it steps into
+  view then, where its path puts it;
 * ``perception``: besides independent per-frame misses and white noise, ``occlusion_rate_hz``
   (bursts per person per second) of ``occlusion_min_s``..``occlusion_max_s`` with every frame
   missed; ``distance_bias_std`` (m) and ``bearing_bias_std_deg``, drawn once per person and kept;
