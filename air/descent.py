@@ -79,7 +79,7 @@ class Descent:
         self._ramp_from_d = 0.0
         self._touchdown_at: float | None = None
         self._contact = False
-        self._contact_since: float | None = None
+        self._contact_held = Dwell(0.0)  # how long the ground contact has held without a break
         self._paused_at: float | None = None  # an alignment pause's start, and its height (D)
         self._paused_d = 0.0
         self._paused_s = 0.0  # this descent's pauses so far
@@ -114,7 +114,8 @@ class Descent:
         self._ramp.start(self._log.t)
         self._ramp_from_d = vehicle.position[2]
         self._touchdown_at = None
-        self._contact, self._contact_since = False, None
+        self._contact = False
+        self._contact_held.stop()
         self._paused_at, self._paused_s = None, 0.0
         self._trim, self._trim_t = (0.0, 0.0), None
 
@@ -189,15 +190,12 @@ class Descent:
         overrun = reach_d >= ground_d + self._config.landing_speed * OVERRUN_S
         still = CONTACT_SPEED_OVERRUN_MPS if overrun else CONTACT_SPEED_MPS
         self._contact = low and vehicle.velocity is not None and vehicle.velocity[2] < still
-        if not self._contact:
-            self._contact_since = None
-        elif self._contact_since is None:
-            self._contact_since = self._log.t
+        self._contact_held.hold(self._contact, self._log.t)
         return self._contact
 
     def contact_s(self) -> float:
         """Seconds the ground contact has held without a break (0 when not in contact)."""
-        return 0.0 if self._contact_since is None else self._log.t - self._contact_since
+        return self._contact_held.elapsed(self._log.t) or 0.0
 
     def aim(self, vehicle: VehicleSnapshot | None = None) -> Setpoint | None:
         """The descent's setpoint now (``vehicle``: for the alignment pauses)."""

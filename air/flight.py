@@ -356,7 +356,8 @@ class Flight:
 
     def _abort_takeoff(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> bool:
         """Someone in or heading into the take-off zone, or a low battery, while still on the ground
-        (PX4 says so, and below ``ON_GROUND_M`` plus PX4's vertical accuracy): disarm there. Lifted off before PX4 disarms: climb on."""
+        (PX4 says so, and below ``ON_GROUND_M`` plus PX4's vertical accuracy): disarm there. Lifted
+        off before PX4 disarms: climb on."""
         t = self.log.t
         assert vehicle.position is not None
         height = self.geometry.require_centre()[2] - vehicle.position[2]

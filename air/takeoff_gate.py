@@ -26,8 +26,9 @@ up to about two margins): within ``r_scan + 2 * danger_margin`` of the pad. Befo
 
 After arming, while the vehicle is still on the ground (PX4's landed state, and below
 ``ON_GROUND_M`` plus PX4's reported vertical accuracy: a drifting height estimate on the pad must
-not hold an abort back; PX4 itself refuses a plain DISARM in the air), someone entering or heading into the zone aborts the take-off: DISARM (the
-setpoint stays on the ground), then ABORTED on the ground; if it lifts off first, it climbs on.
+not hold an abort back; PX4 itself refuses a plain DISARM in the air), someone entering or
+heading into the zone aborts the take-off: DISARM (the setpoint stays on the ground), then
+ABORTED on the ground; if it lifts off first, it climbs on.
 
 Until then the vehicle waits on the ground, disarmed; a new reason to wait is logged when it
 differs from the last one logged (at most every ``LOG_EVERY_S`` while it flips). After
@@ -50,7 +51,7 @@ from air.pad_geometry import nearest_first
 GO, WAIT, REFUSE = "go", "wait", "refuse"
 LOG_EVERY_S = 5.0
 WINDOW_S = 2.0
-ON_GROUND_M = 0.3  # below this height above the pad (plus the estimate's accuracy) the vehicle has not left the ground
+ON_GROUND_M = 0.3  # below this height above the pad (plus the estimate's accuracy): not left the ground
 PERSIST_S = 0.3  # a track reported this long counts (a one-frame false positive does not)
 GAP_S = 1.0  # a track lost for less than this keeps its persistence
 MIN_SPEED_MPS = 0.25

@@ -13,13 +13,13 @@ import random
 from collections.abc import Mapping
 
 from panodock.persons_codec import PadPerson
+from panodock.harness.sim.judge import SafetyRules
 from panodock.harness.sim.scenario import PersonPath, Scenario, ScenarioEvent
 
 PHANTOM_TRACK_BASE = 200
 CHURN_TRACK_BASE = 100  # new ids after a track-id change: 100..189
+ARRIVE_ABOVE_M = SafetyRules.prop_height  # an arriving person comes once the vehicle is above the props' reach
 
-
-ARRIVE_ABOVE_M = 1.5  # an arriving person comes once the vehicle is above this (the judge's prop height)
 
 class PadWorld:
     def __init__(self, scenario: Scenario, *, seed: int = 0) -> None:
