@@ -55,6 +55,7 @@ from typing import Any
 
 from air.battery import battery_is_low, battery_text
 from air.descent import Descent
+from air.hold_watch import HoldWatch
 from air.mission_commands import CommandBook
 from air.mission_config import MissionConfig
 from air.mission_log import MissionLog, r3p
@@ -87,6 +88,7 @@ class Flight:
         self._offboard_seen = False
         self._link_up: bool | None = None
         self._last_setpoint: Setpoint | None = None
+        self.hold_watch = HoldWatch()  # how well PX4 holds a point (the landing margin)
         self._waypoint_index = 0
         self._hold_point: Point3 | None = None
         self._hold_resume: State | None = None
@@ -151,6 +153,8 @@ class Flight:
             self.commands.drop_reports()
             return Decision(None)
         plan.observe(vehicle, feed)
+        self.hold_watch.observe(vehicle.t, vehicle.position, self._last_setpoint,  # the one PX4 holds until now
+                                in_air=vehicle.landed_state in AIRBORNE_LANDED_STATES)
         self.commands.settle(self.log.t)
         if not (vehicle.connected and vehicle.position is not None):
             return self._decide(self._link_lost(vehicle))

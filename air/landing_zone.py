@@ -111,7 +111,7 @@ class LandingZone:
         self._landing_on_pad = True
         self._lowbat_noted = False
         self._hover_feed_known = True
-        self._watch = ZoneWatch(flight.config, flight.geometry)
+        self._watch = ZoneWatch(flight.config, flight.geometry, flight.hold_watch)
         self._log.on_enter(self._entered)
         self.plan = StatePlan(
             logic={

@@ -6,7 +6,9 @@ Xc: the pad; "in the zone": within ``r_scan`` of Xc, horizontally, or within
 hypot(accuracy, perception_accuracy)`` (accuracy: the vehicle's horizontal position accuracy, as PX4
 or the pad fix reports it, ``default_accuracy`` while none is reported: the vehicle is only known
 to be that near the pad; ``perception_accuracy``: how far a person may be from where the pad puts
-them; the two errors are independent, so their root sum of squares); a tracked person whose straight path enters the zone
+them; the two errors are independent, so their root sum of squares), and beside that (root sum of
+squares again) the hold's swing (:mod:`air.hold_watch`): how far PX4 strays from a point it holds,
+which the estimate's accuracy does not say; a tracked person whose straight path enters the zone
 within ``ZONE_HORIZON_S`` (about a climb out of the props' reach), walking faster than
 ``ZONE_MIN_SPEED_MPS``, counts as in it.
 A person no longer reported who was last seen in the zone did not walk out of the camera's view:
@@ -20,6 +22,7 @@ import math
 from typing import Any
 
 from air.approach import MotionEstimator, closest_approach
+from air.hold_watch import HoldWatch
 from air.mission_config import MissionConfig
 from air.mission_log import r3
 from air.mission_types import FeedSnapshot, Person, VehicleSnapshot
@@ -33,9 +36,10 @@ ZONE_MIN_SPEED_MPS = 0.25  # slower fitted speeds are a standing person's noise
 class ZoneWatch:
     """The persons around the pad as the landing zone sees them (see the module docstring)."""
 
-    def __init__(self, config: MissionConfig, geometry: PadGeometry) -> None:
+    def __init__(self, config: MissionConfig, geometry: PadGeometry, hold: HoldWatch) -> None:
         self._config = config
         self._geometry = geometry
+        self._hold = hold
         self.motion = MotionEstimator()
         self._seen: dict[int, tuple[float, Person]] = {}
 
@@ -45,9 +49,10 @@ class ZoneWatch:
 
     def margin(self, vehicle: VehicleSnapshot) -> float:
         """What a landing keeps from people beyond r_danger: the perception margin plus k times the
-        vehicle's and the people's horizontal uncertainty together."""
+        vehicle's and the people's horizontal uncertainty together, and the hold's swing beside that."""
         cfg = self._config
-        return cfg.danger_margin + cfg.accuracy_k * math.hypot(self.accuracy(vehicle), cfg.perception_accuracy)
+        uncertainty = cfg.accuracy_k * math.hypot(self.accuracy(vehicle), cfg.perception_accuracy)
+        return cfg.danger_margin + math.hypot(uncertainty, self._hold.swing(vehicle.t))
 
     def radius(self, vehicle: VehicleSnapshot) -> float:
         return max(self._config.r_scan, self._config.r_danger + self.margin(vehicle))

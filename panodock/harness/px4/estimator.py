@@ -18,6 +18,9 @@ from dataclasses import dataclass
 from panodock.harness.px4.dynamics import Vec3
 
 
+HOLD_SWING_STD_SIH = 0.25  # m per axis (HoldSwing): PX4 SITL's hold, measured
+
+
 @dataclass(frozen=True)
 class EstimatorNoise:
     """Stationary bias std (m) and correlation time (s) per axis group, white noise std."""
@@ -32,9 +35,48 @@ class EstimatorNoise:
     z_boot_std: float = 0.0
     touchdown_z_drift: float = 0.0  # m/s the height estimate rises on the ground after a touchdown ...
     touchdown_z_drift_max: float = 0.0  # ... up to this (m)
+    hold_swing_std: float = 0.0  # m per axis: the stationary std of the hold's swing (see HoldSwing) ...
+    hold_swing_period_s: float = 8.0
+    hold_swing_damping: float = 0.1
 
 
-SIH_NOISE = EstimatorNoise(z_boot_mean=-0.19, z_boot_std=0.2, touchdown_z_drift=0.1, touchdown_z_drift_max=2.3)
+SIH_NOISE = EstimatorNoise(z_boot_mean=-0.19, z_boot_std=0.2, touchdown_z_drift=0.1, touchdown_z_drift_max=2.3,
+                           hold_swing_std=HOLD_SWING_STD_SIH)
+
+
+class HoldSwing:
+    """Where PX4's position hold swings about its setpoint (N, E offsets, m): a narrow-band process
+    (a lightly damped oscillator driven by white noise), zero when ``std`` is 0.
+
+    Measured on PX4 SITL (SIH) with the air unit, the vehicle's estimate swings about a fixed
+    setpoint with a period of about 8 s: 0.24-0.55 m median, 0.32-0.86 m p95 over a 15 s hover,
+    up to 0.65 m p95 under a descent (4 flights). That is SIH's heading estimate drifting (about
+    0.5 deg/s, up to 35 deg) and PX4's loops turning their correction with it; modelled here by its
+    effect, not by the attitude loop: the controller holds the setpoint plus this offset. The
+    envelope changes over about 1 / (damping * 2 pi / period) s, so some hovers swing wide and
+    some barely.
+    """
+
+    def __init__(self, rng: random.Random | None, noise: EstimatorNoise) -> None:
+        self._rng = rng if noise.hold_swing_std > 0.0 else None
+        w = 2.0 * math.pi / noise.hold_swing_period_s
+        self._w, self._zeta = w, noise.hold_swing_damping
+        self._q = noise.hold_swing_std * math.sqrt(4.0 * noise.hold_swing_damping * w ** 3)  # stationary std
+        self._x = [0.0, 0.0]
+        self._v = [0.0, 0.0]
+
+    @property
+    def offset(self) -> tuple[float, float]:
+        return (self._x[0], self._x[1])
+
+    def update(self, dt: float) -> None:
+        if self._rng is None:
+            return
+        w, zeta, q = self._w, self._zeta, self._q
+        for i in range(2):
+            a = -2.0 * zeta * w * self._v[i] - w * w * self._x[i]
+            self._v[i] += a * dt + q * math.sqrt(dt) * self._rng.gauss(0.0, 1.0)
+            self._x[i] += self._v[i] * dt
 
 
 class PositionEstimator:

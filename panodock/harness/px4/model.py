@@ -20,7 +20,7 @@ from panodock.harness.px4 import nav_commands
 from panodock.harness.px4.battery import BatteryModel, charge_state
 from panodock.harness.px4.commander import Px4Commander, VehicleSnapshot
 from panodock.harness.px4.dynamics import MotionSetpoint, PointMassBody, Vec3, WindConfig, WindModel
-from panodock.harness.px4.estimator import EstimatorNoise, PositionEstimator
+from panodock.harness.px4.estimator import SIH_NOISE, EstimatorNoise, HoldSwing, PositionEstimator
 from panodock.harness.px4.flight_control import IDLE_THRUST, FlightControl
 from panodock.harness.px4.land_detector import LandDetector
 from panodock.harness.px4.mission import MissionStore
@@ -102,6 +102,8 @@ class Px4Model:
         self._body = PointMassBody(wind=None if wind is None else WindModel(wind, random.Random(f"wind-{seed}")))
         self._est = PositionEstimator(random.Random(seed) if noise else None,
                                       noise if isinstance(noise, EstimatorNoise) else None)
+        self._swing = HoldSwing(random.Random(f"swing-{seed}") if noise else None,
+                                noise if isinstance(noise, EstimatorNoise) else SIH_NOISE)
         self._battery = BatteryModel(flight_time_s=battery_flight_time_s)
         self._land = LandDetector(requires_descent=land_requires_descent)
         self.range_valid_on_ground = range_valid_on_ground
@@ -379,9 +381,11 @@ class Px4Model:
             cmdr.request_mode(t, m.AUTO_RTL, [], 0)
             out = self._nav.update(dt, pos, cmdr.home, p, self._offboard)
         self._last_nav = out
+        self._swing.update(dt)
+        sn, se = self._swing.offset  # the hold swings about the setpoint (HoldSwing)
         accel, yaw_rate, load = self._control.update(
-            dt, p, out, armed=cmdr.armed, landed=self._land.landed, on_ground=body.on_ground, pos=pos, vel=vel,
-            yaw=body.yaw,
+            dt, p, out, armed=cmdr.armed, landed=self._land.landed, on_ground=body.on_ground,
+            pos=(pos[0] - sn, pos[1] - se, pos[2]), vel=vel, yaw=body.yaw,
         )
         thrust = self._thrust = load
         body.step(dt, accel, yaw_rate)

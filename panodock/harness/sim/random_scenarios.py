@@ -9,6 +9,7 @@ import math
 import random
 from dataclasses import replace
 
+from panodock.harness.px4.estimator import HOLD_SWING_STD_SIH
 from panodock.harness.sim.scenario import PerceptionConfig, PersonPath, Scenario, ScenarioEvent, VehicleWorld
 
 TRIGGERS = ("start", "PRELANDING", "RETREAT", "HOVER", "LANDING", "EMERGENCY_LANDING")
@@ -122,7 +123,8 @@ def _realistic_vehicle(rng: random.Random) -> VehicleWorld:
     return VehicleWorld(xy_bias_std=round(rng.uniform(0.3, 1.0), 3), xy_bias_tau_s=round(rng.uniform(30.0, 120.0), 1),
                         z_bias_std=round(rng.uniform(0.2, 0.5), 3), z_bias_tau_s=round(rng.uniform(20.0, 60.0), 1),
                         wind_speed=wind, wind_dir_deg=round(rng.uniform(0.0, 360.0), 1),
-                        gust_std=round(wind * rng.uniform(0.15, 0.3), 3), gust_tau_s=round(rng.uniform(1.0, 4.0), 2))
+                        gust_std=round(wind * rng.uniform(0.15, 0.3), 3), gust_tau_s=round(rng.uniform(1.0, 4.0), 2),
+                        hold_swing_std=HOLD_SWING_STD_SIH)  # not drawn: the other draws stay as they were
 
 
 def _arriving(person: PersonPath) -> PersonPath:

@@ -41,7 +41,8 @@ Monte Carlo draws around them):
 * ``vehicle``: PX4's estimate error (``xy_bias_std``/``z_bias_std`` m, stationary standard deviation
   per axis of a slowly varying bias with correlation times ``xy_bias_tau_s``/``z_bias_tau_s``, plus
   white ``position_std``/``velocity_std``) and wind (``wind_speed`` m/s from ``wind_dir_deg``,
-  gusts of ``gust_std`` m/s with correlation time ``gust_tau_s``, linear rotor drag ``drag`` 1/s).
+  gusts of ``gust_std`` m/s with correlation time ``gust_tau_s``, linear rotor drag ``drag`` 1/s) and
+  how PX4's hold swings about its setpoint (``hold_swing_std`` m per axis, an 8 s swing as PX4 SITL's).
 """
 
 from __future__ import annotations
@@ -51,6 +52,8 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+from panodock.harness.px4.estimator import HOLD_SWING_STD_SIH
 
 BUILTIN_DIR = Path(__file__).with_name("scenarios")
 EVENT_ACTIONS = ("pad_silent", "pad_unhealthy", "spoof_clear", "battery", "pilot_mode")
@@ -140,10 +143,11 @@ class VehicleWorld:
     gust_std: float = 0.0  # m/s per horizontal axis
     gust_tau_s: float = 2.0
     drag: float = 0.35  # 1/s: linear rotor drag of a small multicopter
+    hold_swing_std: float = 0.0  # m per axis: PX4's hold swinging about its setpoint (estimator.HoldSwing)
 
     @property
     def drifts(self) -> bool:
-        return self.xy_bias_std > 0.0 or self.z_bias_std > 0.0
+        return self.xy_bias_std > 0.0 or self.z_bias_std > 0.0 or self.hold_swing_std > 0.0
 
     @property
     def windy(self) -> bool:
@@ -164,7 +168,7 @@ REALISTIC_PERCEPTION = PerceptionConfig(
 # (95 %, sigma 0.5 m; SIH +-0.85 m), varying over tens of seconds; wind 4 m/s mean with 25 %
 # turbulence intensity (low-altitude Dryden / MIL-F-8785C magnitudes).
 REALISTIC_VEHICLE = VehicleWorld(xy_bias_std=0.8, xy_bias_tau_s=60.0, z_bias_std=0.5, z_bias_tau_s=30.0,
-                                 wind_speed=4.0, gust_std=1.0, gust_tau_s=2.0)
+                                 wind_speed=4.0, gust_std=1.0, gust_tau_s=2.0, hold_swing_std=HOLD_SWING_STD_SIH)
 
 
 @dataclass(frozen=True)
@@ -302,7 +306,8 @@ def px4_options(vehicle: VehicleWorld) -> dict[str, Any]:
     options: dict[str, Any] = {}
     if vehicle.drifts:
         options["noise"] = EstimatorNoise(vehicle.xy_bias_std, vehicle.xy_bias_tau_s, vehicle.z_bias_std,
-                                          vehicle.z_bias_tau_s, vehicle.position_std, vehicle.velocity_std)
+                                          vehicle.z_bias_tau_s, vehicle.position_std, vehicle.velocity_std,
+                                          hold_swing_std=vehicle.hold_swing_std)
     if vehicle.windy:
         options["wind"] = WindConfig(vehicle.wind_speed, vehicle.wind_dir_deg, vehicle.gust_std, vehicle.gust_tau_s,
                                      vehicle.drag)
