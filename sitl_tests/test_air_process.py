@@ -20,6 +20,7 @@ from panodock.harness.sim.pad_sim import PadSimulator
 from panodock.harness.sim.pad_world import PadWorld
 from panodock.harness.px4.vehicle import SimulatedPx4
 from panodock.harness.sim.scenario import scenario_from_dict
+from panodock.harness.sim.result import SIM_TOUCHDOWN_TOLERANCE_M
 from panodock.params import ParamStore
 from panodock.signing import write_new_key
 from sitl_tests.conftest import REAL_PX4, REAL_PX4_TOUCHDOWN_TOLERANCE_M
@@ -98,7 +99,7 @@ def test_air_process_lands_on_a_clear_pad(tmp_path):
     assert json.loads(out.strip().splitlines()[-1]) == {"outcome": "landed", "state": "LANDED"}
     armed, _, landed_state, (north, east) = state
     assert not armed and landed_state == 1
-    assert (north ** 2 + east ** 2) ** 0.5 < (REAL_PX4_TOUCHDOWN_TOLERANCE_M if REAL_PX4 else 0.35)
+    assert (north ** 2 + east ** 2) ** 0.5 < (REAL_PX4_TOUCHDOWN_TOLERANCE_M if REAL_PX4 else SIM_TOUCHDOWN_TOLERANCE_M)
     records = [json.loads(line) for line in log.read_text().splitlines()]
     assert [r["to"] for r in records if r.get("event") == "transition" and r["to"] != r["from"]] == \
         ["TAKEOFF", "PRELANDING", "LANDING", "LANDED"]

@@ -5,6 +5,7 @@ complete line kept)."""
 from __future__ import annotations
 
 import json
+import math
 import os
 import signal
 import subprocess
@@ -19,6 +20,7 @@ from panodock.harness.cli.log_cmd import summarize
 from panodock.eventlog import read_json_lines
 from panodock.params import ParamStore
 from panodock.harness.sim.closed_loop import Restart, RunOptions, run_scenario
+from panodock.harness.sim.result import SIM_TOUCHDOWN_TOLERANCE_M
 from panodock.harness.sim.scenario import load_scenario
 from panodock.harness.sim.safety import is_safety, rule_of
 
@@ -56,7 +58,7 @@ def test_pad_killed_during_the_landing_holds_within_the_feed_timeout_then_lands_
     assert after[1]["from"] == "HOLD" and after[1]["reason"].startswith("pad feed known")
     assert started <= after[1]["t"] <= started + 1.0  # resumes on the restarted pad's first data
     assert [e["to"] for e in after[1:]] == ["PRELANDING", "LANDING", "LANDED"]
-    assert result.outcome == "landed" and abs(result.touchdown[0]) < 0.35 and abs(result.touchdown[1]) < 0.35
+    assert result.outcome == "landed" and math.hypot(*result.touchdown) < SIM_TOUCHDOWN_TOLERANCE_M
 
 
 def test_pad_restarted_faster_than_the_feed_timeout_still_lands(simulated):

@@ -49,7 +49,8 @@ def test_infeasible_spot_hovers_in_place_and_resolves_at_most_once_a_second() ->
     d = rig.step(17.5, people((1.0, 0.0)), pos=(0.125, 0.0, -2.5))
     assert m.state is State.EMERGENCY_LANDING and m.outcome == "holding" and m.target_spot is None
     assert d.setpoint == Setpoint((0.125, 0.0, -2.5))
-    assert d.events[1].reason == ("no feasible landing spot 0.50 m from everyone within 1 m of the pad (infeasible: "
+    # 0.125 m off the hover point held since 2.25 s: PX4's hold swing joins the margin (air.hold_watch)
+    assert d.events[1].reason == ("no feasible landing spot 0.62 m from everyone within 1 m of the pad (infeasible: "
                                   "every point of the "
                                   "search disc lies within r_danger of a person): hovering at the safe height, "
                                   "re-solving at most every 1 s")

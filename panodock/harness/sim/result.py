@@ -68,7 +68,15 @@ class SimResult:
         }
 
 
-def expectation_problems(result: SimResult, expect: dict[str, Any], *, pad_tolerance: float = 0.35) -> list[str]:
+# "On the pad / on the spot" for the simulated PX4: its hold swings about the setpoint as PX4 SITL's
+# does (estimator.HoldSwing, 0.25 m per axis, 8 s), and the built-in scenarios on seeds 0-2 touched
+# down 0.29-0.79 m from the aim (0.05-0.5 m before the swing was modelled). Real PX4: TOUCHDOWN_TOLERANCE_M
+# in real_px4. Pad or spot is told apart by the states and the chosen spot, not by this distance.
+SIM_TOUCHDOWN_TOLERANCE_M = 0.9
+
+
+def expectation_problems(result: SimResult, expect: dict[str, Any], *,
+                         pad_tolerance: float = SIM_TOUCHDOWN_TOLERANCE_M) -> list[str]:
     """Where a run differs from its scenario's ``expect`` block (empty when it matches)."""
     problems = []
     if "outcome" in expect and result.outcome != expect["outcome"]:
