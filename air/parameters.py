@@ -75,8 +75,9 @@ _AIR_SPECS = [
       "counts as in it (arming to clearing the props' height)."),
     P("PDA_ACC_K", "float", 2.0, 0.0, 5.0, "",
       "Multiple k of the horizontal uncertainty added to every landing margin: the spot keeps PDA_R_DANGER + "
-      "PDA_R_MARGIN + k * hypot(position accuracy, PDA_PERC_ACC) from people, the pad descent as much (position "
-      "accuracy: PX4's report, or the pad fix's while it is valid)."),
+      "PDA_R_MARGIN + hypot(k * hypot(position accuracy, PDA_PERC_ACC), hold swing) from people, the pad descent "
+      "as much (position accuracy: PX4's report, or the pad fix's while it is valid; hold swing: how far PX4 strayed "
+      "from a setpoint it held, measured in the last 20 s of holding)."),
     P("PDA_ACC_DEF", "float", 1.0, 0.0, 10.0, "m",
       "Horizontal position accuracy assumed while PX4 reports none (ESTIMATOR_STATUS, GPS_RAW_INT)."),
     P("PDA_PERC_ACC", "float", 0.4, 0.0, 5.0, "m",
