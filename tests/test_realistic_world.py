@@ -15,7 +15,8 @@ from panodock.harness.px4.dynamics import (ControlGains, MotionLimits, MotionSet
 from panodock.harness.px4.estimator import EstimatorNoise, PositionEstimator
 from panodock.harness.sim.monte_carlo import EVAL_BASE, base_seed, run_monte_carlo, upper95
 from panodock.harness.sim.pad_world import PadWorld
-from panodock.harness.sim.random_scenarios import persistent_scenario, random_scenario, realistic_scenario
+from panodock.harness.sim.random_scenarios import (ENTRY_M, WALK_IN_MPS, _arriving, persistent_scenario, random_scenario,
+                                                   realistic_scenario)
 from panodock.harness.sim.scenario import (REALISTIC_PERCEPTION, REALISTIC_VEHICLE, PersonPath, Scenario,
                                            ScenarioError, px4_options, scenario_from_dict)
 
@@ -139,6 +140,19 @@ def test_an_absent_person_steps_into_the_world_at_the_trigger_once_the_vehicle_i
     later.note_vehicle(1.0, (0.0, 0.0, -2.5), None)
     later.note_state("PRELANDING", 5.0)
     assert later.truth(4.9) == [] and later.truth(5.0) == [(1, 2.0, 0.0)]
+
+
+def test_an_arriving_person_walks_in_from_the_cameras_edge():
+    # found on a development seed: an arrival's path began 1.1 m from the pad, so at the trigger a
+    # person stood 0.36 m from a vehicle 0.7 m up, out of nothing
+    drawn = [realistic_scenario(random.Random(s), s) for s in range(300)]
+    arrivals = [p for s in drawn for p in s.people if p.absent_until_trigger]
+    assert arrivals and all(math.hypot(p.path[0][1], p.path[0][2]) >= ENTRY_M - 1e-9 for p in arrivals)
+    near = _arriving(PersonPath(1, ((1.0, 0.6, -0.8), (5.0, 3.0, 0.0)), "RETREAT"))
+    walk = (ENTRY_M - 1.0) / WALK_IN_MPS
+    assert near.path == ((1.0, 0.6 * ENTRY_M, -0.8 * ENTRY_M), (1.0 + walk, 0.6, -0.8), (5.0 + walk, 3.0, 0.0))
+    far = _arriving(PersonPath(2, ((0.0, 9.0, 0.0),), "start"))
+    assert far.path == ((0.0, 9.0, 0.0),) and far.start_on == "PRELANDING" and far.absent_until_trigger
 
 
 def test_a_seeker_gives_up_after_its_time_and_stands_there():

@@ -127,10 +127,23 @@ def _realistic_vehicle(rng: random.Random) -> VehicleWorld:
                         hold_swing_std=HOLD_SWING_STD_SIH)  # not drawn: the other draws stay as they were
 
 
+ENTRY_M = 8.0  # where an arriving person comes into the pad camera's view (its realistic range: 6-9 m)
+WALK_IN_MPS = 1.4  # a walking pace
+
+
 def _arriving(person: PersonPath) -> PersonPath:
     """The person is not there at take-off: absent until the trigger, "start" becoming the return
-    to the pad (PRELANDING); then where the path says, as if stepping into view."""
-    return replace(person, start_on="PRELANDING" if person.start_on == "start" else person.start_on,
+    to the pad (PRELANDING); then they walk in from ``ENTRY_M`` out, on their path's first bearing,
+    at ``WALK_IN_MPS``, and go on along the path (its times later by the walk). Nobody appears out
+    of nothing next to the pad: a person who is there unseen is the occlusion model's."""
+    t0, n0, e0 = person.path[0]
+    r = math.hypot(n0, e0)
+    path = person.path
+    if r < ENTRY_M:
+        un, ue = (n0 / r, e0 / r) if r > 1e-6 else (1.0, 0.0)
+        walk = (ENTRY_M - r) / WALK_IN_MPS
+        path = ((t0, ENTRY_M * un, ENTRY_M * ue),) + tuple((t + walk, n, e) for t, n, e in person.path)
+    return replace(person, path=path, start_on="PRELANDING" if person.start_on == "start" else person.start_on,
                    absent_until_trigger=True)
 
 
