@@ -61,7 +61,7 @@ class HoldSwing:
         self._rng = rng if noise.hold_swing_std > 0.0 else None
         w = 2.0 * math.pi / noise.hold_swing_period_s
         self._w, self._zeta = w, noise.hold_swing_damping
-        self._q = noise.hold_swing_std * math.sqrt(4.0 * noise.hold_swing_damping * w ** 3)  # stationary std
+        self._q = noise.hold_swing_std * math.sqrt(4.0 * noise.hold_swing_damping * w ** 3)  # noise for that std
         self._x = [0.0, 0.0]
         self._v = [0.0, 0.0]
 
