@@ -403,3 +403,23 @@ def test_the_margin_covers_the_vehicle_and_the_people_as_the_root_sum_of_squares
     rig.step(3.0, people((1.0, 0.0)), pos=RETREAT_PT)
     rig.step(3.5, people((1.0, 0.0)), pos=(0.0, 0.0, -2.75))
     assert [p.r_danger for p in solver.problems] == [pytest.approx(0.5 + 0.3 + 2.0 * 0.5)]
+
+
+def test_someone_hidden_beside_the_pad_still_holds_the_arming_back() -> None:
+    # found on an evaluation seed: someone standing 1.08 m from the pad, hidden by occlusion bursts
+    # and misses for longer than the clear dwell, was taken for gone and the vehicle armed beside them
+    m = Mission(config(takeoff_wait_s=60.0, takeoff_clear_s=3.0, hidden_hold_s=5.0))
+    feed = people((1.0, 0.0))
+    rig = _to_arming(m, feed)
+    t = 1.5
+    rig.step(t, feed, mode=6, sub=0)
+    while t < 3.0:
+        t += 0.125
+        assert rig.step(t, feed).commands == ()
+    armed_at = None
+    while armed_at is None and t < 20.0:  # hidden from 3.125 s on: kept where last seen for hidden_hold_s
+        t += 0.125
+        if kinds(rig.step(t, people())) == [CommandKind.ARM]:
+            armed_at = t
+    assert "person last seen at 1.00 m from the pad" in " ".join(e.reason for e in m.events)
+    assert armed_at == pytest.approx(3.0 + m.config.hidden_hold_s + m.config.takeoff_clear_s, abs=0.2)
