@@ -70,7 +70,7 @@ class MissionConfig:
     the final descent is commanded at least 1.2 times as fast (:attr:`landing_speed`), or PX4's
     land detector never recognises the landing; ``replan_interval_s``, the least time between two landing-spot solves;
     ``danger_threshold``, the paper variant's danger-message count (300 = 15 s at 20 Hz);
-    ``hidden_hold_s``, how long a person who stopped being reported while in the landing zone is
+    ``hidden_hold_s``, how long a person who stopped being reported while in the landing or take-off zone is
     still taken to be where last seen (hidden, not gone: occlusion bursts outlast the tracker's hold).
     ``takeoff_*``: the pre-arm people check (clear dwell, bounded wait, prediction horizon).
     ``accuracy_k`` times the root sum of squares of the vehicle's horizontal accuracy (PX4's or the
