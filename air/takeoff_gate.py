@@ -46,9 +46,10 @@ from typing import Any
 
 from air.approach import MotionEstimator, closest_approach
 from air.dwell import Dwell
+from air.hidden_persons import HiddenPersons
 from air.mission_config import MissionConfig
 from air.mission_log import MissionLog, r3
-from air.mission_types import FeedSnapshot, Person, Point3, VehicleSnapshot
+from air.mission_types import FeedSnapshot, Point3, VehicleSnapshot
 from air.pad_geometry import nearest_first
 
 GO, WAIT, REFUSE = "go", "wait", "refuse"
@@ -70,7 +71,7 @@ class TakeoffGate:
         self._motion = MotionEstimator(window_s=WINDOW_S, min_span_s=WINDOW_S / 2)
         self._first: dict[int, float] = {}  # track id -> first reported without a gap (over GAP_S) since
         self._last: dict[int, float] = {}  # track id -> last reported
-        self._seen: dict[int, tuple[float, Person]] = {}  # counted track id -> when and where last reported
+        self._hidden = HiddenPersons(config.hidden_hold_s)  # counted persons, where last reported
         self._observed_at: float | None = None
         self._clear = Dwell(config.takeoff_clear_s)
         self._since: float | None = None
@@ -89,12 +90,9 @@ class TakeoffGate:
         for p in feed.persons:
             self._first.setdefault(p.track_id, t)
             self._last[p.track_id] = t
-            if t - self._first[p.track_id] >= PERSIST_S:
-                self._seen[p.track_id] = (t, p)
+        self._hidden.see(t, (p for p in feed.persons if t - self._first[p.track_id] >= PERSIST_S))
         for track_id in [k for k, seen in self._last.items() if t - seen > GAP_S]:
             del self._first[track_id], self._last[track_id]
-        for track_id in [k for k, (seen, _) in self._seen.items() if t - seen > self._config.hidden_hold_s]:
-            del self._seen[track_id]
 
     def start(self, t: float) -> None:
         """The wait starts at ``t`` (the first step on the ground)."""
@@ -158,11 +156,9 @@ class TakeoffGate:
             d, p = near[0]
             return ("person_in_zone", f"person at {d:.2f} m from the pad, within {radius:g} m",
                     {"nearest_m": r3(d), "track": p.track_id, "in_zone": len(near)})
-        reported = {p.track_id for p in feed.persons}
-        hidden = tuple(p for track_id, (_, p) in self._seen.items() if track_id not in reported)
-        hidden_near = [(d, p) for d, p in nearest_first(hidden, pad) if d <= radius]
-        if hidden_near:
-            d, p = hidden_near[0]
+        hidden = nearest_first(self._hidden.hidden(t, feed.persons, pad, radius), pad)
+        if hidden:
+            d, p = hidden[0]
             return ("person_hidden", f"person last seen at {d:.2f} m from the pad, within {radius:g} m, not reported "
                     f"now (kept {self._config.hidden_hold_s:g} s)", {"nearest_m": r3(d), "track": p.track_id})
         for p in persons:

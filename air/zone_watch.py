@@ -22,11 +22,12 @@ import math
 from typing import Any
 
 from air.approach import MotionEstimator, closest_approach
+from air.hidden_persons import HiddenPersons
 from air.hold_watch import HoldWatch
 from air.mission_config import MissionConfig
 from air.mission_log import r3
 from air.mission_types import FeedSnapshot, Person, VehicleSnapshot
-from air.pad_geometry import PadGeometry, horizontal_distance, nearest_first
+from air.pad_geometry import PadGeometry, nearest_first
 
 Zone = list[tuple[float, Person]]
 ZONE_HORIZON_S = 2.0
@@ -41,7 +42,7 @@ class ZoneWatch:
         self._geometry = geometry
         self._hold = hold
         self.motion = MotionEstimator()
-        self._seen: dict[int, tuple[float, Person]] = {}
+        self._hidden = HiddenPersons(config.hidden_hold_s)
 
     def accuracy(self, vehicle: VehicleSnapshot) -> float:
         """PX4's horizontal position accuracy (m), or the assumed one while none is reported."""
@@ -76,23 +77,12 @@ class ZoneWatch:
     def with_hidden(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> FeedSnapshot:
         if not feed.known or self._geometry.centre is None:
             return feed
-        t, centre, radius = vehicle.t, self._geometry.centre, self.radius(vehicle)
-        reported = set()
-        for p in feed.persons:
-            reported.add(p.track_id)
-            self._seen[p.track_id] = (t, p)
-        hidden = []
-        for track_id, (seen_t, p) in list(self._seen.items()):
-            if track_id in reported:
-                continue
-            inside = horizontal_distance((p.north, p.east), centre) <= radius
-            if t - seen_t > self._config.hidden_hold_s or not inside:
-                del self._seen[track_id]
-            else:
-                hidden.append(p)
+        centre = self._geometry.centre
+        self._hidden.see(vehicle.t, feed.persons)
+        hidden = self._hidden.hidden(vehicle.t, feed.persons, (centre[0], centre[1]), self.radius(vehicle))
         if not hidden:
             return feed
-        return FeedSnapshot(True, feed.reason, feed.persons + tuple(hidden), feed.age_s, feed.frame_seq)
+        return FeedSnapshot(True, feed.reason, feed.persons + hidden, feed.age_s, feed.frame_seq)
 
 
 def zone_data(feed: FeedSnapshot, zone: Zone) -> dict[str, Any]:
