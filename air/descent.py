@@ -2,8 +2,13 @@
 the touchdown and the disarm.
 
 * The offboard descent holds north/east on the target by position and commands D by velocity
-  alone: down at ``landing_speed`` (PDA_DESC_SPEED, at least 1.2 x PX4's LNDMC_Z_VEL_MAX), through
-  the low part, the ground contact and after the touchdown until PX4 disarms. PX4's land detector
+  alone: down at ``fast_descent_speed`` (PDA_DESC_FAST) while PX4's height estimate, less its
+  reported vertical accuracy, is above the pre-landing height (PDA_PRELAND_ALT), then, once below
+  it, at ``landing_speed`` (PDA_DESC_SPEED, at least 1.2 x PX4's LNDMC_Z_VEL_MAX) through the low
+  part, the ground contact and after the touchdown until PX4 disarms. PX4's own land mode does the
+  same (MPC_Z_VEL_MAX_DN high, MPC_LAND_SPEED low): the seconds spent between the safe height and
+  the pre-landing height are seconds in which someone can walk under the vehicle, and only the
+  last metre needs the slow, soft speed. PX4's land detector
   recognises a landing only under such a commanded descent (a position setpoint at or below the
   ground leaves it "in air" for ever at idle thrust), and no position setpoint below the ground is
   ever sent: a setpoint held on a PX4 link loss stops at the ramp's depth, never under the pad's
@@ -77,6 +82,7 @@ class Descent:
         self._stream_point: Point3 | None = None
         self._ramp = Dwell(CONTACT_AFTER_S)  # the ramp's clock; also "commanded down for a while"
         self._ramp_from_d = 0.0
+        self._slow_from: tuple[float, float] | None = None  # when and from what depth the ramp went slow
         self._touchdown_at: float | None = None
         self._contact = False
         self._contact_held = Dwell(0.0)  # how long the ground contact has held without a break
@@ -113,6 +119,7 @@ class Descent:
         self._by_px4 = False
         self._ramp.start(self._log.t)
         self._ramp_from_d = vehicle.position[2]
+        self._slow_from = None
         self._touchdown_at = None
         self._contact = False
         self._contact_held.stop()
@@ -134,6 +141,8 @@ class Descent:
         if self._ramp.running:
             self._ramp.start(self._log.t)
             self._ramp_from_d = vehicle.position[2]
+            if self._slow_from is not None:
+                self._slow_from = (self._log.t, vehicle.position[2])
 
     # ----------------------------------------------------------------------------------- flying
     def mode_is_ours(self, vehicle: VehicleSnapshot) -> bool:
@@ -185,7 +194,7 @@ class Descent:
             return False
         assert ramp_s is not None
         ground_d = self._geometry.require_centre()[2]
-        reach_d = self._ramp_from_d + self._config.landing_speed * ramp_s  # where the ramp's descent has got to
+        reach_d = self._ramp_depth()  # where the ramp's descent has got to
         low = ground_d - vehicle.position[2] < CONTACT_HEIGHT_M or reach_d >= ground_d
         overrun = reach_d >= ground_d + self._config.landing_speed * OVERRUN_S
         still = CONTACT_SPEED_OVERRUN_MPS if overrun else CONTACT_SPEED_MPS
@@ -211,10 +220,38 @@ class Descent:
             if self._aligning(vehicle):
                 return Setpoint((north, east, self._paused_d))
         ground_d = self._geometry.require_centre()[2]
-        ramp_s = self._ramp.elapsed(self._log.t) or 0.0
-        speed = self._config.landing_speed
-        depth = min(ground_d, self._ramp_from_d + speed * ramp_s)  # only a held setpoint uses it
+        if vehicle is not None and self._slow_from is None and self._in_slow_part(vehicle):
+            self._slow_from = (self._log.t, self._ramp_depth())
+        speed = self._config.landing_speed if self._slow_from is not None else self._config.fast_descent_speed
+        depth = min(ground_d, self._ramp_depth())  # only a held setpoint uses it
         return Setpoint((north, east, depth), velocity=(0.0, 0.0, speed), down_by_velocity=True)
+
+    def time_to_touchdown(self, vehicle: VehicleSnapshot) -> float:
+        """Seconds the ramp takes from the vehicle's height to the ground: fast down to the slow part
+        (if not in it yet), slow from there."""
+        assert vehicle.position is not None
+        height = max(0.0, self._geometry.require_centre()[2] - vehicle.position[2])
+        slow_m = height if self._slow_from is not None else min(height, self._slow_height(vehicle))
+        return (height - slow_m) / self._config.fast_descent_speed + slow_m / self._config.landing_speed
+
+    def _slow_height(self, vehicle: VehicleSnapshot) -> float:
+        """The estimated height at which the slow part begins: the pre-landing height plus PX4's vertical accuracy."""
+        vertical = self._config.default_accuracy if vehicle.vertical_accuracy is None else vehicle.vertical_accuracy
+        return self._config.prelanding_alt + vertical
+
+    def _in_slow_part(self, vehicle: VehicleSnapshot) -> bool:
+        """Whether PX4's height estimate, less its vertical accuracy, is down to the pre-landing height."""
+        if vehicle.position is None:
+            return True
+        return self._geometry.require_centre()[2] - vehicle.position[2] <= self._slow_height(vehicle)
+
+    def _ramp_depth(self) -> float:
+        """D the ramp's commanded descent has reached: fast from where it began, slow from where it went slow."""
+        t = self._log.t
+        if self._slow_from is not None:
+            slow_t, slow_d = self._slow_from
+            return slow_d + self._config.landing_speed * max(0.0, t - slow_t)
+        return self._ramp_from_d + self._config.fast_descent_speed * (self._ramp.elapsed(t) or 0.0)
 
     def _trimmed(self, vehicle: VehicleSnapshot) -> Point2:
         """The target plus the integral of the vehicle's horizontal error from it."""

@@ -1,8 +1,8 @@
 """The landing zone (pure): the mission's states between the flight and the touchdown.
 
 Xc: the pad; who is "in the zone", and the hidden persons kept there: :mod:`air.zone_watch`.
-The safe height: ``retreat_alt`` above the pad plus PX4's reported vertical accuracy
-(:meth:`air.pad_geometry.PadGeometry.safe_d`); every wait with people near (retreat, hover, the
+The safe height: ``retreat_alt`` above the pad plus ``accuracy_k`` times PX4's reported vertical
+accuracy (:meth:`air.pad_geometry.PadGeometry.safe_d`); every wait with people near (retreat, hover, the
 emergency's approach and hover, HOLD) is at or above it, so neither the people nor a drifting
 height estimate meet the props.
 
@@ -398,7 +398,7 @@ class LandingZone:
                                   "spot_unsafe", {"spot": r3p(target), "distance_m": r3(danger[0][0])}, climb=True)
             return
         assert vehicle.position is not None
-        to_touchdown_s = max(0.0, self._geometry.require_centre()[2] - vehicle.position[2]) / self._config.landing_speed
+        to_touchdown_s = self._flight.descent.time_to_touchdown(vehicle)
         for person in feed.persons:
             velocity = self._watch.motion.velocity(person.track_id)
             speed = 0.0 if velocity is None else (velocity[0] ** 2 + velocity[1] ** 2) ** 0.5

@@ -36,6 +36,7 @@ PARAM_FIELDS: Mapping[str, str] = {
     "PDA_BAT_LOW": "battery_low_fraction",
     "PDA_UNK_LOWBAT": "unknown_lowbat_action",
     "PDA_DESC_SPEED": "descent_speed",
+    "PDA_DESC_FAST": "fast_descent",
     "PDA_OFFB_RETRY": "offboard_retries",
     "PDA_OFFB_BACKOFF": "offboard_backoff_s",
     "PDA_CMD_TMO": "command_timeout_s",
@@ -96,6 +97,7 @@ class MissionConfig:
     battery_low_fraction: float
     unknown_lowbat_action: int
     descent_speed: float
+    fast_descent: float
     offboard_retries: int
     offboard_backoff_s: float
     command_timeout_s: float
@@ -131,6 +133,12 @@ class MissionConfig:
         """The final descent's downward speed: PDA_DESC_SPEED, but at least 1.2 x LNDMC_Z_VEL_MAX."""
         return max(self.descent_speed, LAND_DETECTOR_FACTOR * self.land_detector_vz_max)
 
+    @property
+    def fast_descent_speed(self) -> float:
+        """The descent's downward speed above the pre-landing height: PDA_DESC_FAST, never below
+        :attr:`landing_speed` (0 descends at that speed all the way)."""
+        return max(self.fast_descent, self.landing_speed)
+
     def parameter_values(self) -> dict[str, float | int]:
         """The parameter values this configuration holds (the inverse of :meth:`from_params`)."""
         values = {name: getattr(self, field) for name, field in PARAM_FIELDS.items()}
@@ -143,7 +151,7 @@ class MissionConfig:
                      "land_detector_vz_max", "replan_interval_s", "takeoff_wait_s"):
             set_field(self, name, positive(getattr(self, name), f"MissionConfig.{name}"))
         for name in ("r_danger", "danger_margin", "alpha", "clear_dwell_s", "stream_warmup_s", "takeoff_clear_s",
-                     "hidden_hold_s",
+                     "hidden_hold_s", "fast_descent",
                      "takeoff_horizon_s", "accuracy_k", "default_accuracy", "perception_accuracy"):
             set_field(self, name, non_negative(getattr(self, name), f"MissionConfig.{name}"))
         set_field(self, "retreat_offset", vector(self.retreat_offset, 2, "MissionConfig.retreat_offset"))

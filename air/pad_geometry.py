@@ -71,12 +71,13 @@ class PadGeometry:
         return (north, east, min(down, self.prelanding_d()))
 
     def safe_d(self, vehicle: VehicleSnapshot) -> float:
-        """D of the safe height: ``retreat_alt`` above the pad plus PX4's reported vertical accuracy
-        (``default_accuracy`` while none is reported), so a drifting height estimate cannot carry the
-        vehicle down to people's heads."""
-        vertical = vehicle.vertical_accuracy
-        return self.require_centre()[2] - self._config.retreat_alt - (
-            self._config.default_accuracy if vertical is None else vertical)
+        """D of the safe height: ``retreat_alt`` above the pad plus ``accuracy_k`` (PDA_ACC_K, as the
+        horizontal margin has it) times PX4's reported vertical accuracy (``default_accuracy`` while
+        none is reported), so a drifting height estimate cannot carry the vehicle down to people's
+        heads: the accuracy is one standard deviation of the estimate's error, which a slowly
+        varying bias exceeds for tens of seconds at a time."""
+        vertical = self._config.default_accuracy if vehicle.vertical_accuracy is None else vehicle.vertical_accuracy
+        return self.require_centre()[2] - self._config.retreat_alt - self._config.accuracy_k * vertical
 
     def safe_altitude(self, vehicle: VehicleSnapshot) -> Point3:
         """Where the vehicle is, but never lower than the safe height."""

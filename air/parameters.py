@@ -44,6 +44,9 @@ _AIR_SPECS = [
     P("PDA_WP_VRAD", "float", 0.3, 0.05, 5.0, "m",
       "... and within this vertical distance (PX4's height hold wanders more than its position)."),
     P("PDA_DESC_SPEED", "float", 0.5, 0.1, 2.0, "m/s", "Final descent speed (commanded downward velocity; at least 1.2 x PX4's LNDMC_Z_VEL_MAX is used)."),
+    P("PDA_DESC_FAST", "float", 1.0, 0.0, 3.0, "m/s",
+      "Descent speed down to the pre-landing height (PDA_DESC_SPEED below it; never slower than that; PX4 caps it at "
+      "MPC_Z_VEL_MAX_DN)."),
     P("PDA_FEED_TMO", "float", 0.5, 0.1, 5.0, "s",
       "Pad feed timeout: persons data older than this makes the feed unknown (no descent)."),
     P("PDA_SP_RATE", "float", 20.0, 10.0, 50.0, "Hz", "Offboard setpoint rate (PX4 needs at least 2 Hz)."),
@@ -77,7 +80,8 @@ _AIR_SPECS = [
       "Multiple k of the horizontal uncertainty added to every landing margin: the spot keeps PDA_R_DANGER + "
       "PDA_R_MARGIN + hypot(k * hypot(position accuracy, PDA_PERC_ACC), hold swing) from people, the pad descent "
       "as much (position accuracy: PX4's report, or the pad fix's while it is valid; hold swing: how far PX4 strayed "
-      "from a setpoint it held, measured in the last 20 s of holding)."),
+      "from a setpoint it held, measured in the last 20 s of holding); the safe height is PDA_RETREAT_ALT plus k "
+      "times PX4's vertical accuracy."),
     P("PDA_ACC_DEF", "float", 1.0, 0.0, 10.0, "m",
       "Horizontal position accuracy assumed while PX4 reports none (ESTIMATOR_STATUS, GPS_RAW_INT)."),
     P("PDA_PERC_ACC", "float", 0.4, 0.0, 5.0, "m",

@@ -129,11 +129,12 @@ def landing_on_pad(mission: Mission) -> Rig:
 
 
 RIG_FIELDS = {"takeoff_clear_s": 0.0, "default_accuracy": 0.0, "perception_accuracy": 0.0, "hidden_hold_s": 0.0,
-              "emergency_search_max": 1.0}
+              "emergency_search_max": 1.0, "fast_descent": 0.0}
 """The rig's vehicle reports no accuracy and is perfect, and so are the pad's person positions (the
 accuracy margin, its perception part and the safe height's extra are tested on their own), a clear feed lets it arm at once (the pre-arm dwell too), a
-person no longer in the feed is gone (the memory of hidden persons too), and the emergency spot
-is searched within r_search only (the wider search is tested on its own)."""
+person no longer in the feed is gone (the memory of hidden persons too), the emergency spot
+is searched within r_search only (the wider search is tested on its own), and the descent goes at
+one speed all the way (its fast upper part is tested on its own)."""
 
 
 def config(**fields: Any) -> MissionConfig:

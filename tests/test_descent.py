@@ -289,3 +289,38 @@ def test_alignment_pauses_are_bounded_the_trim_too_and_no_pause_with_the_battery
     rig = landing_on_pad(n)
     d = rig.step(3.5, pos=(0.3, 0.0, -0.9), battery=0.1, low=True)
     assert _is(d.setpoint, -0.0375, 0.0, -0.875, descending=True)
+
+
+def test_the_descent_is_fast_down_to_the_prelanding_height_then_slow() -> None:
+    # PDA_DESC_FAST 1 m/s from the safe height (2.5 m) while the height estimate less its vertical
+    # accuracy (0.25 m) is above the pre-landing height (1 m); then PDA_DESC_SPEED 0.5 m/s, for good
+    m = Mission(config(fast_descent=1.0), solver=FakeSolver(ok(-1.0, 0.0)))
+    rig = descending_to_the_spot(m)
+    rig.vacc = 0.25
+    fast, slow = (0.0, 0.0, 1.0), (0.0, 0.0, 0.5)
+    d = rig.step(18.5, people((1.0, 0.0)), pos=(-1.0, 0.0, -2.0))
+    assert m.state is State.LANDING and d.setpoint.velocity == fast and d.setpoint.down_by_velocity
+    assert d.setpoint.position == (-1.0, 0.0, -2.0)  # the ramp's depth: 2.5 m less 1 m/s x 0.5 s
+    d = rig.step(19.0, people((1.0, 0.0)), pos=(-1.0, 0.0, -1.3))  # 1.3 - 0.25 m: still above 1 m
+    assert d.setpoint.velocity == fast
+    d = rig.step(19.25, people((1.0, 0.0)), pos=(-1.0, 0.0, -1.2))  # 1.2 - 0.25 m: below 1 m
+    assert d.setpoint.velocity == slow and d.setpoint.position == (-1.0, 0.0, -1.25)
+    d = rig.step(19.75, people((1.0, 0.0)), pos=(-1.0, 0.0, -1.4))  # the estimate jumps back up: stays slow
+    assert d.setpoint.velocity == slow and d.setpoint.position == (-1.0, 0.0, -1.0)  # 1.25 m less 0.5 m/s x 0.5 s
+
+
+def test_without_a_fast_speed_the_descent_is_slow_all_the_way() -> None:
+    m = Mission(config(fast_descent=0.0), solver=FakeSolver(ok(-1.0, 0.0)))
+    rig = descending_to_the_spot(m)
+    d = rig.step(18.5, people((1.0, 0.0)), pos=(-1.0, 0.0, -2.25))
+    assert d.setpoint.velocity == (0.0, 0.0, 0.5) and d.setpoint.position == (-1.0, 0.0, -2.25)
+    assert m.config.fast_descent_speed == m.config.landing_speed == 0.5
+
+
+def test_the_spot_watch_looks_as_far_ahead_as_the_fast_descent_takes() -> None:
+    # the same walker as above, the descent fast to the pre-landing height: at 2.3125 m (the third
+    # step) touchdown is 1.3125 m at 1 m/s plus 1 m at 0.5 m/s away, 3.3125 s (4.625 s at one speed)
+    m = Mission(config(danger_margin=0.0, fast_descent=1.0), solver=FakeSolver(ok(-1.0, 0.0), ok(0.0, 1.0)))
+    _, decisions = _descend_towards(m, lambda t: (3.0 - 2.0 * (t - 17.5), 0.0))
+    (event,) = [e for e in decisions[-1].events if e.cause == "spot_approached"]
+    assert len(decisions) == 3 and event.data["to_touchdown_s"] == pytest.approx(3.3125, abs=0.001)  # logged to mm

@@ -69,7 +69,7 @@ def test_a_swinging_hover_widens_the_emergency_spot_margin() -> None:
     m = Mission(config(hover_timeout_s=5.0, accuracy_k=2.0, perception_accuracy=0.4), solver=solver)
     rig = hovering(m)
     rig.hacc, rig.vacc = 0.3, 0.25
-    off = (RETREAT_PT[0] + 0.6, RETREAT_PT[1], -2.75)  # the hover point is at the safe height, 2.75 m
+    off = (RETREAT_PT[0] + 0.6, RETREAT_PT[1], -3.0)  # the hover point is at the safe height, 2.5 + 2 x 0.25 m
     t = 2.75
     while m.state is State.HOVER:
         rig.step(t, people((1.0, 0.0)), pos=off)

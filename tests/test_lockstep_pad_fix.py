@@ -20,10 +20,13 @@ def _fly(name: str, seed: int, fix: int):
     return run_lockstep(scenario, seed=seed, mission_factory=Mission)
 
 
-@pytest.mark.parametrize(("name", "seed"), [("clear", 0), ("person_stays", 2)])
-def test_with_the_fix_the_true_touchdown_is_on_the_spot_and_without_it_the_drift_is(name, seed):
-    with_fix, without = _fly(name, seed, 1), _fly(name, seed, 0)
-    assert with_fix.outcome == without.outcome == "landed"
-    assert with_fix.violations == [] and without.violations == []
-    assert with_fix.truth_touchdown_error_m < 0.1
-    assert without.truth_touchdown_error_m > 0.8
+@pytest.mark.parametrize("name", ["clear", "person_stays"])
+def test_with_the_fix_the_true_touchdown_is_on_the_spot_and_without_it_the_drift_is(name):
+    # what is left with the fix is PX4's hold swing (0.25 m per axis, as on PX4 SITL), not the drift
+    with_fix = [_fly(name, seed, 1) for seed in range(3)]
+    assert all(r.outcome == "landed" and r.violations == [] for r in with_fix)
+    assert max(r.truth_touchdown_error_m for r in with_fix) < 0.2
+    seed = {"clear": 0, "person_stays": 2}[name]  # seeds whose drift is over 0.8 m
+    without = _fly(name, seed, 0)
+    assert without.outcome == "landed" and without.violations == []
+    assert without.truth_touchdown_error_m > 0.8 > 4 * with_fix[seed].truth_touchdown_error_m

@@ -118,11 +118,12 @@ def test_landing_margin_grows_with_the_reported_accuracy_and_the_safe_height_wit
     rig = _hover_with_accuracy(m, 0.5, 0.25)
     assert m.state is State.HOVER
     d = rig.step(3.0, people((1.0, 0.0)), pos=RETREAT_PT)
-    assert m.state is State.EMERGENCY_LANDING and solver.problems == []  # climbing to 2.75 m first
-    assert d.setpoint == Setpoint((0.0, 0.0, -2.75))
-    d = rig.step(3.5, people((1.0, 0.0)), pos=(0.0, 0.0, -2.75))
+    # climbing to the safe height first: 2.5 m + k 2 x 0.25 m
+    assert m.state is State.EMERGENCY_LANDING and solver.problems == []
+    assert d.setpoint == Setpoint((0.0, 0.0, -3.0))
+    d = rig.step(3.5, people((1.0, 0.0)), pos=(0.0, 0.0, -3.0))
     assert [p.r_danger for p in solver.problems] == [0.5 + 0.3 + 2.0 * 0.5]
-    assert d.setpoint == Setpoint((-1.0, 0.0, -2.75)) and m.target_spot == (-1.0, 0.0)
+    assert d.setpoint == Setpoint((-1.0, 0.0, -3.0)) and m.target_spot == (-1.0, 0.0)
     assert m.events[-1].data["accuracy_m"] == 0.5
 
 
@@ -131,8 +132,8 @@ def test_no_reported_accuracy_assumes_the_default() -> None:
     m = Mission(config(hover_timeout_s=0.1, default_accuracy=1.0), solver=solver)
     rig = to_prelanding(m)
     d = rig.step(2.25, people((1.0, 0.0)))
-    assert m.state is State.RETREAT and d.setpoint == Setpoint((0.0, 0.0, -3.5))  # 2.5 m + the default 1 m
-    rig.step(2.5, people((1.0, 0.0)), pos=(0.0, 0.0, -3.5))
+    assert m.state is State.RETREAT and d.setpoint == Setpoint((0.0, 0.0, -4.5))  # 2.5 m + k 2 x the default 1 m
+    rig.step(2.5, people((1.0, 0.0)), pos=(0.0, 0.0, -4.5))
     assert m.state is State.HOVER
     rig.step(3.0, people((1.0, 0.0)))
     assert [p.r_danger for p in solver.problems] == [0.5 + 0.3 + 2.0 * 1.0]
@@ -144,7 +145,7 @@ def test_with_the_battery_low_the_accuracy_margin_falls_back_by_halves_before_gi
     m = Mission(config(hover_timeout_s=0.1, default_accuracy=1.0, emergency_search_max=3.0), solver=solver)
     rig = to_prelanding(m)
     rig.step(2.25, people((1.0, 0.0)))
-    rig.step(2.5, people((1.0, 0.0)), pos=(0.0, 0.0, -3.5))
+    rig.step(2.5, people((1.0, 0.0)), pos=(0.0, 0.0, -4.5))
     d = rig.step(3.0, people((1.0, 0.0)), battery=0.125)
     asked = [(round(p.r_danger, 6), p.r_search) for p in solver.problems]
     assert asked == [(2.8, 1.0), (2.8, 2.0), (2.8, 3.0), (1.8, 1.0), (1.8, 2.0), (1.8, 3.0), (0.8, 1.0)]
@@ -152,7 +153,7 @@ def test_with_the_battery_low_the_accuracy_margin_falls_back_by_halves_before_gi
     m2 = Mission(config(hover_timeout_s=0.1, default_accuracy=1.0, emergency_search_max=3.0), solver=FakeSolver(nope()))
     rig2 = to_prelanding(m2)
     rig2.step(2.25, people((1.0, 0.0)))
-    rig2.step(2.5, people((1.0, 0.0)), pos=(0.0, 0.0, -3.5))
+    rig2.step(2.5, people((1.0, 0.0)), pos=(0.0, 0.0, -4.5))
     rig2.step(3.0, people((1.0, 0.0)))  # battery fine: the full margin or nothing
     assert m2.target_spot is None and m2.outcome == "holding"
 
@@ -401,7 +402,7 @@ def test_the_margin_covers_the_vehicle_and_the_people_as_the_root_sum_of_squares
     m = Mission(config(hover_timeout_s=0.6, accuracy_k=2.0, perception_accuracy=0.4), solver=solver)
     rig = _hover_with_accuracy(m, 0.3, 0.25)
     rig.step(3.0, people((1.0, 0.0)), pos=RETREAT_PT)
-    rig.step(3.5, people((1.0, 0.0)), pos=(0.0, 0.0, -2.75))
+    rig.step(3.5, people((1.0, 0.0)), pos=(0.0, 0.0, -3.0))  # at the safe height: 2.5 + 2 x 0.25 m
     assert [p.r_danger for p in solver.problems] == [pytest.approx(0.5 + 0.3 + 2.0 * 0.5)]
 
 
