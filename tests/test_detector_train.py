@@ -144,13 +144,15 @@ def test_loss_decreases_over_a_few_steps(tmp_path):
     loss_fn = YoloV7Loss(model.head, LossWeights().scaled(levels=3, num_classes=1, image_size=SIZE))
     opt = torch.optim.Adam(model.parameters(), lr=2e-3)
     losses = []
-    for _ in range(8):
+    for _ in range(20):
         loss, _ = loss_fn(model(images), targets, (SIZE, SIZE))
         opt.zero_grad()
         loss.backward()
         opt.step()
         losses.append(float(loss.detach()))
-    assert losses[-1] < 0.75 * losses[0]
+    # the objectness loss jumps for a step or two whenever the anchors a target is assigned to change
+    # (which steps, differs with the CPU's kernels): judge the last five steps, not the last one
+    assert float(np.median(losses[-5:])) < 0.6 * losses[0]
     assert all(np.isfinite(losses))
 
 
