@@ -60,7 +60,9 @@ def _set_on_page(driver, name: str, value: str) -> str:
     field.send_keys(value)
     driver.execute_script(f"delete window.panodock.results[{name!r}]")
     driver.find_element("id", f"set-{name}").click()
-    wait_for(driver, f"return window.panodock.results[{name!r}]", what=f"the answer to setting {name}")
+    # the unit answers at once; the wait is long because on a loaded 2-core machine the unit's
+    # detector and the browser share the CPU (one full-suite run waited past 20 s for a refusal)
+    wait_for(driver, f"return window.panodock.results[{name!r}]", timeout=60.0, what=f"the answer to setting {name}")
     return driver.find_element("id", f"result-{name}").text
 
 
