@@ -236,8 +236,7 @@ class Descent:
 
     def _slow_height(self, vehicle: VehicleSnapshot) -> float:
         """The estimated height at which the slow part begins: the pre-landing height plus PX4's vertical accuracy."""
-        vertical = self._config.default_accuracy if vehicle.vertical_accuracy is None else vehicle.vertical_accuracy
-        return self._config.prelanding_alt + vertical
+        return self._config.prelanding_alt + self._geometry.vertical_accuracy(vehicle)
 
     def _in_slow_part(self, vehicle: VehicleSnapshot) -> bool:
         """Whether PX4's height estimate, less its vertical accuracy, is down to the pre-landing height."""
@@ -283,7 +282,7 @@ class Descent:
             self._log.note(f"back over the target ({off:.2f} m): descending again", "descent_aligned",
                            {"off_m": round(off, 3), "paused_s": round(spent, 2)})
             return False
-        vertical = self._config.default_accuracy if vehicle.vertical_accuracy is None else vehicle.vertical_accuracy
+        vertical = self._geometry.vertical_accuracy(vehicle)
         height = self._geometry.require_centre()[2] - vehicle.position[2]  # PX4's: off by up to ``vertical``
         if off > ALIGN_PAUSE_M and height - vertical > ALIGN_FLOOR_M and self._paused_s < ALIGN_MAX_S \
                 and not vehicle.battery_low:

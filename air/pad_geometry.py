@@ -76,8 +76,11 @@ class PadGeometry:
         none is reported), so a drifting height estimate cannot carry the vehicle down to people's
         heads: the accuracy is one standard deviation of the estimate's error, which a slowly
         varying bias exceeds for tens of seconds at a time."""
-        vertical = self._config.default_accuracy if vehicle.vertical_accuracy is None else vehicle.vertical_accuracy
-        return self.require_centre()[2] - self._config.retreat_alt - self._config.accuracy_k * vertical
+        return self.require_centre()[2] - self._config.retreat_alt - self._config.accuracy_k * self.vertical_accuracy(vehicle)
+
+    def vertical_accuracy(self, vehicle: VehicleSnapshot) -> float:
+        """PX4's reported vertical position accuracy (m), or ``default_accuracy`` while none is reported."""
+        return self._config.default_accuracy if vehicle.vertical_accuracy is None else vehicle.vertical_accuracy
 
     def safe_altitude(self, vehicle: VehicleSnapshot) -> Point3:
         """Where the vehicle is, but never lower than the safe height."""
