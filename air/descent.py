@@ -28,6 +28,10 @@ the touchdown and the disarm.
   PX4's vertical velocity estimate drifts past 0.1 m/s for seconds while its land detector waits,
   and a stale frame then must not climb the vehicle back out. In ground contact with someone near,
   the motors are stopped at once (:meth:`Descent.stop_motors`, :mod:`air.motor_stop`).
+* Committed (:meth:`Descent.committed`): in ground contact, or surely low (the height estimate plus
+  PX4's vertical accuracy under ``CONTACT_HEIGHT_M``), or commanded down as far as the ground. From
+  there climbing back out for someone approaching is the worse act: the climb keeps the props below
+  a person's height longer than the rest of the descent does, and the motor stop acts at contact.
 * Alignment: surely above ``ALIGN_FLOOR_M`` (its height less PX4's reported vertical accuracy: a
   vehicle hovering in ground effect, below the pad camera's view, only drifts), a vehicle blown
   more than ``ALIGN_PAUSE_M`` off the target
@@ -35,16 +39,15 @@ the touchdown and the disarm.
   height until it is back within ``ALIGN_RESUME_M``; then the ramp starts again from there. The
   pauses of one descent last ``ALIGN_MAX_S`` at most, and none is taken with the battery low.
   Below the floor the descent is committed (the last half metre takes under a second).
-* Trim: PX4 holds a steady offset from its setpoint in its own estimate when its velocity estimate
-  is biased (its position loop is proportional: an offset of bias / MPC_XY_P, 0.3-0.5 m measured on
-  PX4 SITL) or the wind is steady. The ramp's north/east setpoint is the target plus an integral of
-  the horizontal error (``TRIM_GAIN`` per second, errors under ``TRIM_WITHIN_M``, at most
-  ``TRIM_MAX_M``), so the vehicle itself comes over the target.
+* No trim: the ramp's north/east setpoint is the target itself. PX4's hold swings about its
+  setpoint (:mod:`air.hold_watch`); an integral of the horizontal error (the trim this descent
+  had) chased that swing and pushed the vehicle farther off. Measured the same day on real PX4
+  SITL, 9 flights each of ``clear``, ``person_stays`` and ``person_leaves`` (3 of each): true
+  touchdown error median 0.29 m, worst 0.48 m without it; 0.35 m and 0.96 m with it. On the
+  simulated PX4 (24 built-in runs, GPS-grade drift): median 0.023 against 0.061 m.
 """
 
 from __future__ import annotations
-
-import math
 
 from air.dwell import Dwell
 from air.mission_commands import CommandBook
@@ -63,9 +66,6 @@ ALIGN_FLOOR_M = 0.5
 ALIGN_PAUSE_M = 0.15
 ALIGN_RESUME_M = 0.07
 ALIGN_MAX_S = 4.0
-TRIM_GAIN = 0.5  # 1/s
-TRIM_WITHIN_M = 1.0
-TRIM_MAX_M = 0.5
 
 
 class Descent:
@@ -89,8 +89,6 @@ class Descent:
         self._paused_at: float | None = None  # an alignment pause's start, and its height (D)
         self._paused_d = 0.0
         self._paused_s = 0.0  # this descent's pauses so far
-        self._trim = (0.0, 0.0)  # added to the target's north/east (see the module docstring)
-        self._trim_t: float | None = None
 
     @property
     def on_ground(self) -> bool:
@@ -124,7 +122,6 @@ class Descent:
         self._contact = False
         self._contact_held.stop()
         self._paused_at, self._paused_s = None, 0.0
-        self._trim, self._trim_t = (0.0, 0.0), None
 
     def start_px4(self, vehicle: VehicleSnapshot, *, stream_until_accepted: bool) -> None:
         assert vehicle.position is not None
@@ -202,6 +199,16 @@ class Descent:
         self._contact_held.hold(self._contact, self._log.t)
         return self._contact
 
+    def committed(self, vehicle: VehicleSnapshot) -> bool:
+        """Whether this descent goes down to the ground whoever approaches (see the module docstring)."""
+        if self.on_ground:
+            return True
+        if vehicle.position is None or self._paused_at is not None or not self._ramp.running:
+            return False
+        ground_d = self._geometry.require_centre()[2]
+        surely_low = ground_d - vehicle.position[2] + self._geometry.vertical_accuracy(vehicle) < CONTACT_HEIGHT_M
+        return surely_low or self._ramp_depth() >= ground_d
+
     def contact_s(self) -> float:
         """Seconds the ground contact has held without a break (0 when not in contact)."""
         return self._contact_held.elapsed(self._log.t) or 0.0
@@ -215,10 +222,8 @@ class Descent:
             if self._px4_streams and not accepted and self._touchdown_at is None:
                 return Setpoint(self._stream_point)
             return None
-        if vehicle is not None:
-            north, east = self._trimmed(vehicle)
-            if self._aligning(vehicle):
-                return Setpoint((north, east, self._paused_d))
+        if vehicle is not None and self._aligning(vehicle):
+            return Setpoint((north, east, self._paused_d))
         ground_d = self._geometry.require_centre()[2]
         if vehicle is not None and self._slow_from is None and self._in_slow_part(vehicle):
             self._slow_from = (self._log.t, self._ramp_depth())
@@ -251,21 +256,6 @@ class Descent:
             slow_t, slow_d = self._slow_from
             return slow_d + self._config.landing_speed * max(0.0, t - slow_t)
         return self._ramp_from_d + self._config.fast_descent_speed * (self._ramp.elapsed(t) or 0.0)
-
-    def _trimmed(self, vehicle: VehicleSnapshot) -> Point2:
-        """The target plus the integral of the vehicle's horizontal error from it."""
-        assert self._target is not None
-        t, (tn, te) = self._log.t, self._target
-        if vehicle.position is not None and not self.on_ground:
-            en, ee = tn - vehicle.position[0], te - vehicle.position[1]
-            dt = 0.0 if self._trim_t is None else max(0.0, t - self._trim_t)
-            if math.hypot(en, ee) < TRIM_WITHIN_M:
-                n, e = self._trim[0] + TRIM_GAIN * en * dt, self._trim[1] + TRIM_GAIN * ee * dt
-                size = math.hypot(n, e)
-                scale = 1.0 if size <= TRIM_MAX_M else TRIM_MAX_M / size
-                self._trim = (n * scale, e * scale)
-            self._trim_t = t
-        return (tn + self._trim[0], te + self._trim[1])
 
     def _aligning(self, vehicle: VehicleSnapshot) -> bool:
         """Whether the descent pauses to come back over its target (see the module docstring)."""

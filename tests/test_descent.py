@@ -87,6 +87,40 @@ def test_person_reaching_the_spot_during_the_descent_climbs_and_replans() -> Non
     assert causes(d) == ["spot_chosen"] and d.setpoint == Setpoint((0.0, 1.0, -2.5))
 
 
+def test_surely_low_the_spot_descent_goes_on_past_someone_approaching_and_stops_the_motors_at_contact() -> None:
+    m = Mission(config(danger_margin=0.0), solver=FakeSolver(ok(-1.0, 0.0), ok(0.0, 1.0)))
+    rig = descending_to_the_spot(m)
+    # 0.375 m high, sinking: under the 0.5 m of a sure low; someone 0.35 m from the spot
+    d = rig.step(19.0, people((-1.25, 0.25)), pos=(-1.0, 0.0, -0.375), vel=(0.0, 0.0, 0.5))
+    assert m.state is State.LANDING and causes(d) == []
+    assert d.setpoint == Setpoint((-1.0, 0.0, -2.0), velocity=(0.0, 0.0, 0.5), down_by_velocity=True)
+    d = rig.step(19.5, people((-1.25, 0.25)), pos=(-1.0, 0.0, -0.125), vel=(0.0, 0.0, 0.0))  # stopped by the ground
+    assert m.state is State.LANDING and kinds(d) == [CommandKind.MOTOR_STOP]
+
+
+def test_commanded_down_as_far_as_the_ground_the_spot_descent_is_committed_whatever_the_height_estimate() -> None:
+    m = Mission(config(danger_margin=0.0), solver=FakeSolver(ok(-1.0, 0.0), ok(0.0, 1.0)))
+    rig = descending_to_the_spot(m)
+    sinking = {"pos": (-1.0, 0.0, -0.75), "vel": (0.0, 0.0, 0.5)}  # PX4's estimate: 0.75 m high
+    d = rig.step(23.0, people((-1.25, 0.25)), **sinking)  # the ramp at the ground (D 0, 5 s at 0.5 m/s from 2.5 m)
+    assert m.state is State.LANDING and causes(d) == []
+    m2 = Mission(config(danger_margin=0.0), solver=FakeSolver(ok(-1.0, 0.0), ok(0.0, 1.0)))
+    rig2 = descending_to_the_spot(m2)
+    d = rig2.step(22.875, people((-1.25, 0.25)), **sinking)  # the ramp at D -0.0625: not yet
+    assert m2.state is State.EMERGENCY_LANDING and causes(d) == ["spot_unsafe"]
+
+
+def test_surely_low_the_pad_descent_is_not_aborted_for_someone_entering_the_zone() -> None:
+    m = Mission(config(retreat_offset=(1.0, 0.0)))
+    rig = landing_on_pad(m)
+    d = rig.step(4.0, people((2.0, 0.0)), pos=(0.0, 0.0, -0.375), vel=(0.0, 0.0, 0.5))
+    assert m.state is State.LANDING and causes(d) == []
+    m2 = Mission(config(retreat_offset=(1.0, 0.0), default_accuracy=0.25))  # 0.375 + 0.25: not surely low
+    rig2 = landing_on_pad(m2)
+    rig2.step(4.0, people((2.0, 0.0)), pos=(0.0, 0.0, -0.375), vel=(0.0, 0.0, 0.5))
+    assert m2.state is State.RETREAT
+
+
 def _descend_towards(m: Mission, walker) -> tuple[Rig, list[Decision]]:
     """Emergency spot (-1, 0) chosen at t=17.5, LANDING from t=18.0 from the safe height at 0.5 m/s;
     one person whose position at t is ``walker(t)``; steps every 0.125 s until the state leaves
@@ -263,32 +297,32 @@ def _is(setpoint: Setpoint, north: float, east: float, d: float, *, descending: 
 
 
 def test_a_vehicle_blown_off_the_target_holds_its_height_until_it_is_back_over_it() -> None:
-    # The north/east setpoint is the target plus the trim: 0.5/s times the error, integrated.
+    # The north/east setpoint is the target itself (no trim: it chased PX4's hold swing).
     m = Mission(config())
     rig = landing_on_pad(m)  # descending from the pre-landing point (1 m) at t = 3.25
-    assert _is(rig.step(3.5, pos=(0.1, 0.0, -0.9)).setpoint, -0.0125, 0.0, -0.875, descending=True)  # 0.10 m off
+    assert _is(rig.step(3.5, pos=(0.1, 0.0, -0.9)).setpoint, 0.0, 0.0, -0.875, descending=True)  # 0.10 m off
     d = rig.step(3.75, pos=(0.2, 0.05, -0.8))  # a gust: 0.21 m off at 0.8 m
-    assert _is(d.setpoint, -0.0375, -0.00625, -0.8, descending=False) and causes(d) == ["descent_align"]
-    assert _is(rig.step(4.25, pos=(0.1, 0.0, -0.8)).setpoint, -0.0625, -0.00625, -0.8, descending=False)
+    assert _is(d.setpoint, 0.0, 0.0, -0.8, descending=False) and causes(d) == ["descent_align"]
+    assert _is(rig.step(4.25, pos=(0.1, 0.0, -0.8)).setpoint, 0.0, 0.0, -0.8, descending=False)
     assert not m.on_ground  # holding on purpose is not the ground stopping it
     d = rig.step(4.5, pos=(0.05, 0.0, -0.8))
     assert causes(d) == ["descent_aligned"] and d.events[0].data == {"off_m": 0.05, "paused_s": 0.75}
-    assert _is(d.setpoint, -0.06875, -0.00625, -0.8, descending=True)  # the ramp starts again from there
+    assert _is(d.setpoint, 0.0, 0.0, -0.8, descending=True)  # the ramp starts again from there
     d = rig.step(5.0, pos=(0.3, 0.0, -0.45))
-    assert _is(d.setpoint, -0.14375, -0.00625, -0.55, descending=True) and causes(d) == []  # below the floor
+    assert _is(d.setpoint, 0.0, 0.0, -0.55, descending=True) and causes(d) == []  # below the floor
 
 
-def test_alignment_pauses_are_bounded_the_trim_too_and_no_pause_with_the_battery_low() -> None:
+def test_alignment_pauses_are_bounded_and_none_is_taken_with_the_battery_low() -> None:
     m = Mission(config())
     rig = landing_on_pad(m)
-    assert _is(rig.step(3.5, pos=(0.3, 0.0, -0.9)).setpoint, -0.0375, 0.0, -0.9, descending=False)
-    d = rig.step(7.5, pos=(0.3, 0.0, -0.9))  # 4 s off the target: descend anyway; the trim stops at 0.5 m
-    assert causes(d) == ["descent_aligned"] and _is(d.setpoint, -0.5, 0.0, -0.9, descending=True)
-    assert _is(rig.step(8.0, pos=(0.3, 0.0, -0.8)).setpoint, -0.5, 0.0, -0.65, descending=True)  # no second pause
+    assert _is(rig.step(3.5, pos=(0.3, 0.0, -0.9)).setpoint, 0.0, 0.0, -0.9, descending=False)
+    d = rig.step(7.5, pos=(0.3, 0.0, -0.9))  # 4 s off the target: descend anyway, still aiming at it
+    assert causes(d) == ["descent_aligned"] and _is(d.setpoint, 0.0, 0.0, -0.9, descending=True)
+    assert _is(rig.step(8.0, pos=(0.3, 0.0, -0.8)).setpoint, 0.0, 0.0, -0.65, descending=True)  # no second pause
     n = Mission(config())
     rig = landing_on_pad(n)
     d = rig.step(3.5, pos=(0.3, 0.0, -0.9), battery=0.1, low=True)
-    assert _is(d.setpoint, -0.0375, 0.0, -0.875, descending=True)
+    assert _is(d.setpoint, 0.0, 0.0, -0.875, descending=True)
 
 
 def test_the_descent_is_fast_down_to_the_prelanding_height_then_slow() -> None:
