@@ -219,6 +219,7 @@ class _Run:
             self.track.vehicle.append(true_pos)
             self.track.people.append(people)
             self.track.state.append(self.mission.state.value)
+            self.track.believed.append(None if seen is None else seen.position)
 
     def result(self, t: float) -> SimResult:
         mission, monitor, values = self.mission, self.monitor, self.values

@@ -12,6 +12,7 @@ class Track:
     vehicle: list[tuple[float, float, float]] = field(default_factory=list)  # local NED, truth
     people: list[list[tuple[int, float, float]]] = field(default_factory=list)  # local N/E, truth
     state: list[str] = field(default_factory=list)
+    believed: list[tuple[float, float, float] | None] = field(default_factory=list)  # the mission's, local NED
 
 
 @dataclass
