@@ -37,14 +37,15 @@ the touchdown and the disarm.
   more than ``ALIGN_PAUSE_M`` off the target
   (horizontally, in the mission's frame: the pad's, with the pad fix) stops descending and holds its
   height until it is back within ``ALIGN_RESUME_M``; then the ramp starts again from there. The
-  pauses of one descent last ``ALIGN_MAX_S`` at most, and none is taken with the battery low.
-  Below the floor the descent is committed (the last half metre takes under a second).
+  pauses of one descent last ``ALIGN_MAX_S`` at most, and none is taken with the battery low
+  (allowed then, 1,000 development runs had 12 runs with a violation against 9, the extra ones
+  after PX4's critical-battery failsafe). Below the floor the descent is committed (the last half metre takes under a second).
 * No trim: the ramp's north/east setpoint is the target itself. PX4's hold swings about its
   setpoint (:mod:`air.hold_watch`); an integral of the horizontal error (the trim this descent
-  had) chased that swing and pushed the vehicle farther off. Measured the same day on real PX4
-  SITL, 9 flights each of ``clear``, ``person_stays`` and ``person_leaves`` (3 of each): true
-  touchdown error median 0.29 m, worst 0.48 m without it; 0.35 m and 0.96 m with it. On the
-  simulated PX4 (24 built-in runs, GPS-grade drift): median 0.023 against 0.061 m.
+  had) chased that swing. On real PX4 SITL, flights of ``clear``, ``person_stays`` and
+  ``person_leaves`` the same day: true touchdown error median 0.33 m without it (12 flights),
+  0.35 m with it (9); on the simulated PX4 (24 built-in runs, GPS-grade drift) median 0.023 m
+  without it against 0.061 m (README, Real PX4 in the loop).
 """
 
 from __future__ import annotations
