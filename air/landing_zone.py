@@ -41,9 +41,8 @@ LANDING
     (EMERGENCY_LANDING, climbing to the safe height first).
     Feed unknown: HOLD at the safe height above the target (resume PRELANDING for the pad,
     EMERGENCY_LANDING for a spot). Once in ground contact the descent is committed: nothing aborts it;
-    someone near the props then stops the motors (:mod:`air.motor_stop`). Surely low, or commanded
-    down as far as the ground (:meth:`air.descent.Descent.committed`), people no longer abort it or
-    re-plan it either: climbing back out beside them is the worse act.
+    someone near the props then stops the motors (:mod:`air.motor_stop`). Nor does anyone in its
+    committed last decimetres (:meth:`air.descent.Descent.committed`).
 HOLD
     Hold the point; the feed known again: back to the resume state. Battery low with the feed
     unknown: ``unknown_lowbat_action`` 0 keeps holding (PX4's battery failsafe acts); 1 lands on the
@@ -380,8 +379,8 @@ class LandingZone:
                              f"pad feed unknown ({feed.reason}) during the descent: stopping, climbing to the "
                              "safe height and holding", "feed_unknown", zone_data(feed, []))
             return
-        if descent.committed(vehicle):
-            return  # the last few decimetres: landing, then the motor stop, is less exposure than a climb
+        if descent.committed(vehicle):  # landing, then the motor stop, is less exposure than a climb out
+            return
         if self._landing_on_pad:
             zone = self._watch.zone(feed, vehicle)
             if zone:
