@@ -39,7 +39,8 @@ the touchdown and the disarm.
   height until it is back within ``ALIGN_RESUME_M``; then the ramp starts again from there. The
   pauses of one descent last ``ALIGN_MAX_S`` at most, and none is taken with the battery low
   (allowed then, 1,000 development runs had 12 runs with a violation against 9, the extra ones
-  after PX4's critical-battery failsafe). Below the floor the descent is committed (the last half metre takes under a second).
+  after PX4's critical-battery failsafe). Below the floor no pause is taken (the last half metre
+  takes under a second).
 * No trim: the ramp's north/east setpoint is the target itself. PX4's hold swings about its
   setpoint (:mod:`air.hold_watch`); an integral of the horizontal error (the trim this descent
   had) chased that swing. On real PX4 SITL, flights of ``clear``, ``person_stays`` and
