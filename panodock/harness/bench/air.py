@@ -47,10 +47,15 @@ def _jitter_ms(times: np.ndarray, period_s: float) -> np.ndarray:
 
 
 def _ring_scene() -> dict:
-    people = [{"id": 1, "path": [[0, 0.0, 0.0]]}]
+    # they stand 8 m out (outside the take-off zone) until PRELANDING, then walk in within 4 s
+    def walk_in(pid: int, north: float, east: float, a: float) -> dict:
+        return {"id": pid, "start_on": "PRELANDING",
+                "path": [[0, round(8 * math.cos(a), 3), round(8 * math.sin(a), 3)], [4, north, east]]}
+
+    people = [walk_in(1, 0.0, 0.0, 0.0)]
     for k in range(7):
         a = 2 * math.pi * k / 7
-        people.append({"id": k + 2, "path": [[0, round(0.8 * math.cos(a), 3), round(0.8 * math.sin(a), 3)]]})
+        people.append(walk_in(k + 2, round(0.8 * math.cos(a), 3), round(0.8 * math.sin(a), 3), a))
     return {"name": "bench_air", "duration_s": 600, "people": people,
             "perception": {"latency_s": 0.04}}
 
@@ -93,7 +98,7 @@ def _fly(measure_s: float, *, python_optimize: int, realtime_priority: int, with
         key = write_new_key(key_path)
         params = tmp_dir / "air.json"
         params.write_text(json.dumps({"format": "panodock-params/1", "unit": "air",
-                                      "params": {"PDA_HOVER_TMO": 2.0}}))
+                                      "params": {"PDA_HOVER_TMO": 2.0, "PDA_EMRG_RMAX": 1.0}}))
         fcu_port, pad_port = free_udp_port(), free_udp_port()
         vehicle = SimulatedPx4(f"udpout:127.0.0.1:{fcu_port}", clock=clock, seed=0)
         world = PadWorld(scenario_from_dict(_ring_scene()), seed=0)
@@ -145,6 +150,10 @@ def run(args: argparse.Namespace | None = None) -> dict:
                   with_baseline=True)
     plain = _fly(PLAIN_MEASURE_S, python_optimize=0, realtime_priority=0, with_baseline=False)
     records, sent, hover_started = flight.records, flight.setpoint_times, flight.hover_started
+    if hover_started is None:
+        ends = [r.get("reason") for r in records if r.get("to") in ("ABORTED", "LANDED", "HOLD")][-1:]
+        raise RuntimeError(f"bench air: the flight never reached EMERGENCY_LANDING, so nothing was measured "
+                           f"while the optimizer runs (exit code {flight.exit_code}; {ends or 'no end state'})")
     started = next((r["monotonic"] for r in records if r.get("event") == "links_started"), None)
     rate = 20.0
     window = sent[sent >= hover_started] if hover_started is not None and sent.size else sent
