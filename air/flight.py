@@ -1,7 +1,6 @@
-"""The flight part of every mission (pure): one step at a time, the INIT handshake (stream, OFFBOARD,
-arm, with retries and back-off), take-off and waypoints, the landing state's mechanics
-(:mod:`air.descent`), pilot takeover, disarm, PX4 link loss and the commands to PX4
-(:mod:`air.mission_commands`).
+"""The flight part of every mission (pure): one step at a time, the INIT handshake (stream, OFFBOARD, arm,
+with retries and back-off), take-off and waypoints, the landing state's mechanics (:mod:`air.descent`),
+pilot takeover, disarm, PX4 link loss and the commands to PX4 (:mod:`air.mission_commands`).
 
 A mission composes a :class:`Flight` with the logic of its landing-zone states, given to
 :meth:`Flight.step` as a :class:`StatePlan`: for each state it owns, what to decide and what to
@@ -35,16 +34,15 @@ Decisions
   position it holds there for good (no take-off, no landing: the operator decides). In any other
   mode (a pilot, PX4's own RTL or LAND) ABORTED without ever commanding.
 * Pilot takeover: once OFFBOARD has been seen, the main mode other than OFFBOARD while armed is
-  PILOT, except PX4's AUTO.LAND after our own LAND_HERE and anything after our own touchdown.
+  PILOT, except PX4's AUTO.LAND after our own LAND_HERE, anything after our own touchdown, and
+  PX4's critical-battery failsafe, which the flight takes back once (:mod:`air.battery_failsafe`).
   Out of OFFBOARD while disarmed during INIT: ABORTED (never re-enter OFFBOARD).
-* Disarmed: LANDED in LANDING, and also elsewhere when PX4 reports the vehicle on the ground after
-  a descent of this flight (PX4's auto-disarm after a touchdown the mission was climbing out of);
-  ABORTED otherwise.
-* PX4 link loss (not connected, or no position): no decision at all; the last setpoint's
-  position is held without its velocity feed-forward (a descent stops where it had got to rather
-  than going on blind); one event when it goes and one when it comes back.
-* A low battery during TAKEOFF (once off the ground) or MISSION goes to PRELANDING at once (unless the mission says
-  otherwise: the paper's algorithm has no battery rule).
+* Disarmed: LANDED in LANDING, and elsewhere when PX4 reports the vehicle on the ground after a
+  descent of this flight (PX4's auto-disarm after a touchdown); ABORTED otherwise.
+* PX4 link loss (not connected, or no position): no decision at all; the last setpoint's position is
+  held without its velocity feed-forward (a descent stops, not blind); an event as it goes and comes.
+* A low battery during TAKEOFF (once off the ground) or MISSION goes to PRELANDING at once (not in
+  the paper's algorithm: it has no battery rule).
 """
 
 from __future__ import annotations
@@ -54,6 +52,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from air.battery import battery_is_low, battery_text
+from air.battery_failsafe import BatteryTakeback
 from air.descent import Descent
 from air.hold_watch import HoldWatch
 from air.mission_commands import CommandBook
@@ -89,6 +88,7 @@ class Flight:
         self._link_up: bool | None = None
         self._last_setpoint: Setpoint | None = None
         self.hold_watch = HoldWatch()  # how well PX4 holds a point (the landing margin)
+        self.battery_takeback = BatteryTakeback(config, self.commands, self.log.note)
         self._waypoint_index = 0
         self._hold_point: Point3 | None = None
         self._hold_resume: State | None = None
@@ -163,7 +163,7 @@ class Flight:
             if self.log.state is State.LANDING:
                 self.descent.restart_ramp(vehicle)  # the ramp goes on from here, not ahead
         self._link_up = True
-        if not self._check_takeover(vehicle):
+        if not self._check_takeover(vehicle, feed):
             state = self.log.state
             (plan.logic.get(state) or self._logic[state])(vehicle, feed)
         state = self.log.state
@@ -187,13 +187,16 @@ class Flight:
         return Decision(setpoint, self.commands.asked, self.log.step_events)
 
     # ------------------------------------------------------------------ takeover, disarm checks
-    def _check_takeover(self, vehicle: VehicleSnapshot) -> bool:
+    def _check_takeover(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> bool:
         """Pilot takeover and disarm checks; True when they ended the step's logic."""
         mode, state = vehicle.main_mode, self.log.state
         if mode == MAIN_OFFBOARD:
             self._offboard_seen = True
+            self.battery_takeback.back(state)
         elif self._offboard_seen and not (state is State.LANDING and self.descent.mode_is_ours(vehicle)):
             data = {"main_mode": mode, "sub_mode": vehicle.sub_mode, "armed": vehicle.armed}
+            if vehicle.armed and self.battery_takeback.step(vehicle, feed, data):
+                return False
             if vehicle.armed:
                 self.log.go(State.PILOT, f"main mode left OFFBOARD (now {mode}) while armed: the pilot or PX4 has "
                             "control; no setpoint or command ever again", "pilot_takeover", data)
@@ -350,18 +353,16 @@ class Flight:
                             data)
 
     def _takeoff_point(self) -> Point3:
-        """Straight up from where the vehicle stood on the pad when it armed (its estimate drifts while
-        it waits on the ground: a take-off to the pad's estimated position would slide it off the
-        pad, towards people outside the checked zone); above the pad when it armed elsewhere."""
+        """Straight up from where it stood on the pad when it armed (a take-off to the pad's drifting estimate
+        slides it off the pad, towards people outside the checked zone); above the pad when it armed elsewhere."""
         point = self.geometry.takeoff_point()
         if self._takeoff_from is None:
             return point
         return (self._takeoff_from[0], self._takeoff_from[1], point[2])
 
     def _abort_takeoff(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> bool:
-        """Someone in or heading into the take-off zone, or a low battery, while still on the ground
-        (PX4 says so, and below ``ON_GROUND_M`` plus PX4's vertical accuracy): disarm there. Lifted
-        off before PX4 disarms: climb on."""
+        """Someone in or heading into the take-off zone, or a low battery, while still on the ground (PX4 says
+        so, and below ``ON_GROUND_M`` plus PX4's vertical accuracy): disarm there. Lifted off first: climb on."""
         t = self.log.t
         assert vehicle.position is not None
         height = self.geometry.require_centre()[2] - vehicle.position[2]

@@ -72,6 +72,8 @@ CAUSE_CODES: Mapping[str, int] = MappingProxyType({
     "airborne_start_takeback": mavlink.PANODOCK_LANDING_CAUSE_TAKEBACK,
     "takeback_hold": mavlink.PANODOCK_LANDING_CAUSE_TAKEBACK,
     "takeback_resume": mavlink.PANODOCK_LANDING_CAUSE_TAKEBACK,
+    "battery_takeback": mavlink.PANODOCK_LANDING_CAUSE_TAKEBACK,
+    "battery_takeback_done": mavlink.PANODOCK_LANDING_CAUSE_TAKEBACK,
     "airborne_start_offboard": mavlink.PANODOCK_LANDING_CAUSE_AIRBORNE_START_HOLD,
     "px4_link_lost": mavlink.PANODOCK_LANDING_CAUSE_PX4_LINK_LOST,
     "px4_link_back": mavlink.PANODOCK_LANDING_CAUSE_PX4_LINK_BACK,

@@ -73,6 +73,11 @@ class CommandBook:
             self._slots[kind] = CommandSlot(kind, self.max_attempts)
         return self._slots[kind]
 
+    def renew(self, kind: CommandKind) -> CommandSlot:
+        """A fresh slot for ``kind`` (all its tries again): a new request of a kind asked before."""
+        self._slots[kind] = CommandSlot(kind, self.max_attempts)
+        return self._slots[kind]
+
     def can_ask(self, kind: CommandKind) -> bool:
         """Whether a command of ``kind`` has tries left."""
         return not self.slot(kind).exhausted

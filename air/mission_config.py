@@ -48,12 +48,13 @@ PARAM_FIELDS: Mapping[str, str] = {
     "PDA_PERC_ACC": "perception_accuracy",
     "PDA_REPLAN_MAX": "replan_max",
     "PDA_EMRG_RMAX": "emergency_search_max",
+    "PDA_BAT_TAKEBACK": "battery_takeback",
 }
 """Parameter name -> the field it sets one to one (``retreat_offset`` is PDA_RETREAT_N, PDA_RETREAT_E)."""
 
 RETREAT_OFFSET_PARAMS = ("PDA_RETREAT_N", "PDA_RETREAT_E")
 LAND_DETECTOR_FACTOR = 1.2  # PX4 detects a landing under a commanded descent of >= ~1.1 x LNDMC_Z_VEL_MAX
-_INTEGER_PARAMS = frozenset({"PDA_UNK_LOWBAT", "PDA_OFFB_RETRY", "PDA_REPLAN_MAX"})
+_INTEGER_PARAMS = frozenset({"PDA_UNK_LOWBAT", "PDA_OFFB_RETRY", "PDA_REPLAN_MAX", "PDA_BAT_TAKEBACK"})
 _PARAM_NAME = re.compile(r"PDA_[A-Z0-9_]+")
 
 
@@ -109,6 +110,7 @@ class MissionConfig:
     perception_accuracy: float
     replan_max: int
     emergency_search_max: float
+    battery_takeback: int
     pad_position: Point3 | None
     waypoints: tuple[Point3, ...] = ()
     stream_warmup_s: float = 1.2
@@ -172,6 +174,8 @@ class MissionConfig:
                 f"MissionConfig.unknown_lowbat_action must be 0 (keep holding) or 1 (land on the pad), "
                 f"got {self.unknown_lowbat_action}"
             )
+        if integer(self.battery_takeback, "MissionConfig.battery_takeback") not in (0, 1):
+            raise ValueError(f"MissionConfig.battery_takeback must be 0 (off) or 1 (on), got {self.battery_takeback}")
         if integer(self.offboard_retries, "MissionConfig.offboard_retries") < 0:
             raise ValueError(f"MissionConfig.offboard_retries must be >= 0, got {self.offboard_retries}")
         if integer(self.replan_max, "MissionConfig.replan_max") < 0:

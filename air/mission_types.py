@@ -40,7 +40,8 @@ class VehicleSnapshot:
     AUTO sub 6 = LAND). ``landed_state`` is MAV_LANDED_STATE (0 undefined, 1 on ground, 2 in air,
     3 take-off, 4 landing). ``position``/``velocity`` are local NED metres and metres per second.
     ``battery_remaining`` is a fraction 0..1 (None: unknown); ``battery_low`` is PX4's own verdict
-    (charge_state LOW or worse). ``horizontal_accuracy`` / ``vertical_accuracy`` are PX4's reported
+    (charge_state LOW or worse); ``battery_charge_state`` is PX4's MAV_BATTERY_CHARGE_STATE (0: not
+    reported; 3 critical, 4 emergency). ``horizontal_accuracy`` / ``vertical_accuracy`` are PX4's reported
     position accuracy (metres, ESTIMATOR_STATUS pos_horiz/vert_accuracy, else GPS_RAW_INT h_acc/v_acc
     or eph/epv); None: not reported. ``position_t``: when the position was received (the shell's
     clock; None: taken at ``t``), for matching it with timestamped observations such as the pad's
@@ -60,6 +61,7 @@ class VehicleSnapshot:
     horizontal_accuracy: float | None = None
     vertical_accuracy: float | None = None
     position_t: float | None = None
+    battery_charge_state: int = 0
 
     def __post_init__(self) -> None:
         _set(self, "t", _finite(self.t, "VehicleSnapshot.t"))

@@ -55,6 +55,11 @@ _AIR_SPECS = [
     P("PDA_UNK_LOWBAT", "int32", 0, 0, 1, "",
       "What to do when the feed is unknown and the battery is low.",
       values=((0, "keep holding; PX4's battery failsafe acts"), (1, "land on the pad anyway"))),
+    P("PDA_BAT_TAKEBACK", "int32", 1, 0, 1, "",
+      "When PX4's critical-battery failsafe takes the flight (Hold for COM_FAIL_ACT_T, then Land where the vehicle "
+      "is, blind to people), take it back once in OFFBOARD and land away from people while the pad's feed is known. "
+      "PX4 allows this as a user takeover; its emergency level is never taken back.",
+      values=((0, "off: PX4's battery failsafe keeps the flight"), (1, "on"))),
     P("PDA_PAD_SRC", "int32", 0, 0, 1, "", "Where the pad is in the local frame.",
       values=((0, "the take-off point"), (1, "PDA_PAD_N/E/D"))),
     P("PDA_PAD_N", "float", 0.0, -1000.0, 1000.0, "m", "Pad position north in local NED (PDA_PAD_SRC = 1)."),

@@ -72,7 +72,8 @@ def vehicle_snapshot(t: float, *, connected: bool, armed: bool, main_mode: int, 
                      position: tuple[float, float, float] | None, velocity: tuple[float, float, float] | None,
                      battery_remaining: float | None, battery_low: bool,
                      horizontal_accuracy: float | None = None,
-                     vertical_accuracy: float | None = None, position_t: float | None = None) -> VehicleSnapshot:
+                     vertical_accuracy: float | None = None, position_t: float | None = None,
+                     battery_charge_state: int = 0) -> VehicleSnapshot:
     """PX4's telemetry values as the FSM sees them: a landed state that is not a MAV_LANDED_STATE
     counts as undefined, the remaining battery is a fraction in [0, 1] (None: not reported), an
     accuracy that is not a finite non-negative number is not reported."""
@@ -84,7 +85,8 @@ def vehicle_snapshot(t: float, *, connected: bool, armed: bool, main_mode: int, 
                            landed_state=landed_state, position=position, velocity=velocity,
                            battery_remaining=battery_remaining, battery_low=battery_low,
                            horizontal_accuracy=_accuracy(horizontal_accuracy),
-                           vertical_accuracy=_accuracy(vertical_accuracy), position_t=position_t)
+                           vertical_accuracy=_accuracy(vertical_accuracy), position_t=position_t,
+                           battery_charge_state=battery_charge_state if battery_charge_state in range(8) else 0)
 
 
 def _accuracy(value: float | None) -> float | None:

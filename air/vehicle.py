@@ -102,6 +102,7 @@ class Px4Vehicle:
         self.position_t: float | None = None  # when LOCAL_POSITION_NED last came (this clock)
         self.battery_remaining: float | None = None
         self.battery_low = False
+        self.battery_charge_state = 0  # MAV_BATTERY_CHARGE_STATE (0: not reported)
         self.home: tuple[float, float, float] | None = None
         # (horizontal m, vertical m, time) from ESTIMATOR_STATUS, and from GPS_RAW_INT as the fallback
         self._estimator_accuracy: tuple[float | None, float | None, float] | None = None
@@ -136,7 +137,7 @@ class Px4Vehicle:
                                     position=self.position, velocity=self.velocity,
                                     battery_remaining=self.battery_remaining, battery_low=self.battery_low,
                                     horizontal_accuracy=horizontal, vertical_accuracy=vertical,
-                                    position_t=self.position_t)
+                                    position_t=self.position_t, battery_charge_state=self.battery_charge_state)
 
     def accuracy(self, now: float) -> tuple[float | None, float | None]:
         """(horizontal, vertical) position accuracy in metres: ESTIMATOR_STATUS's when fresh, else
@@ -295,6 +296,7 @@ class Px4Vehicle:
         if msg.battery_remaining >= 0:
             self.battery_remaining = min(msg.battery_remaining, 100) / 100.0
         self.battery_low = battery_low(msg.charge_state)
+        self.battery_charge_state = msg.charge_state
 
     def _on_estimator_status(self, msg, now: float) -> None:
         self._estimator_accuracy = (_metres(msg.pos_horiz_accuracy), _metres(msg.pos_vert_accuracy), now)

@@ -31,6 +31,7 @@ class Rig:
         self.pos: tuple[float, float, float] | None = (0.0, 0.0, 0.0)
         self.armed, self.mode, self.sub, self.landed = False, 4, 3, 1
         self.connected, self.battery, self.low = True, 0.9, False
+        self.charge = 0  # MAV_BATTERY_CHARGE_STATE (0: not reported)
         self.vel: tuple[float, float, float] = (0.0, 0.0, 0.0)
         self.hacc: float | None = None
         self.vacc: float | None = None
@@ -41,7 +42,7 @@ class Rig:
             setattr(self, name, value)
         snapshot = VehicleSnapshot(t, self.connected, self.armed, self.mode, self.sub, self.landed, self.pos,
                                    self.vel, self.battery, self.low, horizontal_accuracy=self.hacc,
-                                   vertical_accuracy=self.vacc)
+                                   vertical_accuracy=self.vacc, battery_charge_state=self.charge)
         return self.m.step(snapshot, feed)
 
 

@@ -305,3 +305,44 @@ def test_disarmed_in_flight_aborts() -> None:
     d = rig.step(2.5, armed=False)
     assert m.state is State.ABORTED and d.setpoint is None
     assert d.events[0].reason == "vehicle disarmed during PRELANDING (landed_state 2): stopping"
+
+
+CRITICAL, EMERGENCY = 3, 4  # MAV_BATTERY_CHARGE_STATE
+
+
+def test_px4s_critical_battery_failsafe_is_taken_back_once_and_the_mission_lands_away_from_the_person() -> None:
+    m = Mission(config(), solver=FakeSolver(ok(-1.0, 0.0)))
+    rig = hovering(m)
+    d = rig.step(30.0, people((1.0, 0.0)), mode=4, sub=3, battery=0.06, low=True, charge=CRITICAL)
+    # the mission goes on deciding and streaming: the battery is low with a person at the pad
+    assert m.state is State.EMERGENCY_LANDING and m.outcome is None and d.setpoint is not None
+    assert d.commands == (CommandRequest(OFF, "taking the flight back from PX4's battery failsafe (attempt 1 of 6)"),)
+    assert causes(d) == ["battery_takeback", "battery_low", "spot_chosen"]
+    assert d.events[0].reason == ("PX4's critical-battery failsafe took the flight (6 %, PX4 reports LOW), blind to "
+                                  "people: taking it back in OFFBOARD to land away from them")
+    m.command_result(OFF, True, 30.0)
+    assert rig.step(30.125, people((1.0, 0.0)), mode=4, sub=3).commands == ()  # accepted, not shown yet: no second ask
+    d = rig.step(30.25, people((1.0, 0.0)), mode=6, sub=0)
+    assert causes(d) == ["battery_takeback_done"] and m.state is State.EMERGENCY_LANDING
+    d = rig.step(31.0, people((1.0, 0.0)), mode=4, sub=6)  # PX4 lands again at the same level: once per flight
+    assert m.state is State.PILOT and d.commands == ()
+
+
+@pytest.mark.parametrize("case", ["emergency", "feed_unknown", "parameter_off", "on_the_ground"])
+def test_px4s_battery_failsafe_is_left_to_px4_at_the_emergency_level_blind_when_asked_or_on_the_ground(
+        case: str) -> None:
+    m = Mission(config(battery_takeback=0 if case == "parameter_off" else 1))
+    rig = hovering(m)
+    feed = UNKNOWN if case == "feed_unknown" else people((1.0, 0.0))
+    d = rig.step(30.0, feed, mode=4, sub=6, battery=0.04, low=True, charge=EMERGENCY if case == "emergency" else CRITICAL,
+                 landed=1 if case == "on_the_ground" else 2)
+    assert m.state is State.PILOT and d.commands == () and "battery_takeback" not in causes(d)
+
+
+def test_a_refused_take_back_hands_the_flight_to_px4() -> None:
+    m = Mission(config(offboard_retries=0))
+    rig = hovering(m)
+    assert kinds(rig.step(30.0, people((1.0, 0.0)), mode=4, sub=3, battery=0.06, low=True, charge=CRITICAL)) == [OFF]
+    m.command_result(OFF, False, 30.0, "temporarily rejected")
+    d = rig.step(30.25, people((1.0, 0.0)))
+    assert m.state is State.PILOT and d.commands == ()

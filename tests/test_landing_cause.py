@@ -42,6 +42,7 @@ NOTE_CAUSES = (
     "replans_exhausted", "feed_known", "feed_unknown", "spot_unsafe", "battery_low_feed_unknown",  # air/landing_zone.py
     "takeoff_zone_settling", "takeoff_wait",  # air/takeoff_gate.py
     "command_failed",  # air/mission_commands.py
+    "battery_takeback", "battery_takeback_done",  # air/battery_failsafe.py
     "emergency_set", "emergency_landing_set",  # air/paper_mission.py
 )
 

@@ -40,6 +40,7 @@ TABLE = {
     "emergency_search_max": "PDA_EMRG_RMAX",
     "perception_accuracy": "PDA_PERC_ACC",
     "fast_descent": "PDA_DESC_FAST",
+    "battery_takeback": "PDA_BAT_TAKEBACK",
 }
 FROM_THE_CALLER = ("pad_position", "waypoints")
 NO_PARAMETER = {"stream_warmup_s": 1.2, "land_detector_vz_max": 0.25, "replan_interval_s": 1.0, "hidden_hold_s": 5.0,
@@ -76,7 +77,7 @@ def test_every_parameter_reaches_its_field() -> None:
                "PDA_DESC_SPEED": 0.75, "PDA_OFFB_RETRY": 3, "PDA_OFFB_BACKOFF": 2.0, "PDA_CMD_TMO": 2.5,
                "PDA_TKO_CLEAR": 2.0, "PDA_TKO_WAIT": 30.0, "PDA_TKO_HORIZON": 3.0, "PDA_ACC_K": 1.5,
                "PDA_ACC_DEF": 0.5, "PDA_REPLAN_MAX": 2, "PDA_EMRG_RMAX": 2.5, "PDA_RETREAT_N": 1.0, "PDA_RETREAT_E": -2.0,
-               "PDA_PERC_ACC": 0.25, "PDA_DESC_FAST": 1.25}
+               "PDA_PERC_ACC": 0.25, "PDA_DESC_FAST": 1.25, "PDA_BAT_TAKEBACK": 0}
     assert all(AIR_PARAMS.defaults()[name] != value for name, value in changed.items())
     config = MissionConfig.from_params(AIR_PARAMS.defaults() | changed, pad_position=None)
     for field, name in TABLE.items():

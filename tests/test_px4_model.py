@@ -300,16 +300,47 @@ def test_battery_charge_states_and_low_battery_action() -> None:
     f.run(0.1)
     assert f.model.battery_charge_state == m.CHARGE_STATE_LOW and f.model.mode == m.OFFBOARD
     f.model.set_battery(0.06)
-    f.run(0.1)
+    f.run(0.1)  # PX4's failsafe delay first: Hold for COM_FAIL_ACT_T (5 s), then the action
+    assert f.model.mode == m.AUTO_LOITER and f.model.system_status == m.MAV_STATE_CRITICAL
+    assert "Failsafe activated: entering Hold for 5 seconds" in f.texts
+    f.run(4.8)
+    assert f.model.mode == m.AUTO_LOITER
+    f.run(0.2)
     assert f.model.mode == m.AUTO_RTL and f.model.system_status == m.MAV_STATE_CRITICAL
     f.model.set_battery(0.5)
     f.run(0.1)
     assert f.model.battery_charge_state == m.CHARGE_STATE_CRITICAL  # only escalates while armed
     f.model.set_battery(0.04)
-    f.run(0.1)
+    f.run(5.1)
     assert f.model.mode == m.AUTO_LAND
     with pytest.raises(ValueError, match="battery fraction"):
         f.model.set_battery(1.5)
+
+
+def test_a_mode_change_during_the_battery_failsafe_hold_takes_the_flight_back_until_the_next_level() -> None:
+    """As on PX4 SITL: OFFBOARD asked 1 s into the critical-battery Hold is accepted and kept past
+    the delay; the emergency level starts a new failsafe (Hold, then Land)."""
+    f = Flight(Px4Model({"COM_LOW_BAT_ACT": 2}, noise=False))
+    f.airborne_offboard()
+    f.model.set_battery(0.06)
+    f.run(1.0)
+    assert f.model.mode == m.AUTO_LOITER
+    assert f.cmd(m.CMD_DO_SET_MODE, set_mode(m.MAIN_OFFBOARD)) == m.MAV_RESULT_ACCEPTED
+    f.run(10.0)
+    assert f.model.mode == m.OFFBOARD and f.model.system_status == m.MAV_STATE_ACTIVE
+    f.model.set_battery(0.04)
+    f.run(0.1)
+    assert f.model.mode == m.AUTO_LOITER
+    f.run(5.0)
+    assert f.model.mode == m.AUTO_LAND
+
+
+def test_without_a_failsafe_delay_the_battery_action_is_immediate() -> None:
+    f = Flight(Px4Model({"COM_LOW_BAT_ACT": 2, "COM_FAIL_ACT_T": 0.0}, noise=False))
+    f.airborne_offboard()
+    f.model.set_battery(0.06)
+    f.run(0.1)
+    assert f.model.mode == m.AUTO_LAND and "Failsafe activated" in f.texts
 
 
 def test_battery_drains_more_with_thrust() -> None:

@@ -12,7 +12,12 @@ PX4's Commander.cpp and failsafe framework:
   COM_OBL_RC_ACT with "Failsafe activated" (the user's mode changes: no way back by itself);
 - auto-disarm COM_DISARM_PRFLT after arming without take-off, COM_DISARM_LAND after landing;
   after a disarm the mode goes back to the last mode one can arm in (OFFBOARD after NAV_LAND);
-- battery warnings escalate while armed; COM_LOW_BAT_ACT picks Return/Land at critical/emergency.
+- battery warnings escalate while armed; COM_LOW_BAT_ACT picks Return/Land at critical/emergency,
+  after COM_FAIL_ACT_T seconds in Hold (PX4's failsafe delay: "Failsafe activated: entering Hold
+  for 5 seconds"); a user mode change (any DO_SET_MODE, the companion's too) during the Hold or
+  after the action ends that level's failsafe for good, and the next level starts a new one. As
+  measured on PX4 SITL: critical in OFFBOARD, Hold 5.1 s, then Land; with OFFBOARD asked again 1 s
+  into the Hold, accepted and kept; the same at the emergency level.
 """
 
 from __future__ import annotations
@@ -84,6 +89,7 @@ class Px4Commander:
         self._warning_at_arming = m.CHARGE_STATE_OK
         self._sp_last: float | None = None
         self._texts: list[StatusText] = []
+        self._failsafe_due: tuple[FlightMode, float] | None = None  # the action after the failsafe Hold
 
     # ------------------------------------------------------------------ queries
     def in_prearm(self, now: float) -> bool:
@@ -198,6 +204,7 @@ class Px4Commander:
     def disarm(self, reason: str, texts: list[StatusText] | None = None) -> None:
         self.armed = False
         self.failsafe = False
+        self._failsafe_due = None
         self._taken_off = False
         self._landed_since = None
         (self._texts if texts is None else texts).append(_text(m.SEVERITY_INFO, f"Disarmed by {reason}"))
@@ -281,8 +288,9 @@ class Px4Commander:
         return True
 
     def _change_mode(self, mode: FlightMode) -> None:
-        """A user (command or pilot) mode change: it also ends an active failsafe."""
+        """A user (command or pilot) mode change: it also ends an active failsafe (PX4's user takeover)."""
         self.failsafe = False
+        self._failsafe_due = None
         if mode != self.mode:
             self._set_mode(mode)
 
@@ -318,7 +326,8 @@ class Px4Commander:
         self._check_auto_disarm(t)
         if self.armed:
             self._check_offboard_loss(t)
-            self._check_battery(vehicle.battery_state)
+            self._check_battery(t, vehicle.battery_state)
+            self._check_failsafe_delay(t)
 
     def _check_auto_disarm(self, t: float) -> None:
         p = self.params
@@ -338,7 +347,7 @@ class Px4Commander:
         self._texts.append(_text(m.SEVERITY_CRITICAL, "Failsafe activated"))
         self._set_mode(mode)
 
-    def _check_battery(self, state: int) -> None:
+    def _check_battery(self, t: float, state: int) -> None:
         if state <= self.warning:
             return
         self.warning = state
@@ -355,6 +364,19 @@ class Px4Commander:
         if target is None:
             self._texts.append(warning)
         elif self.mode not in m.LANDING_MODES and self.mode != target:
-            self._texts.append(_text(m.SEVERITY_CRITICAL, "Failsafe activated"))
-            self._set_mode(target)
             self.failsafe = True
+            delay = float(self.params["COM_FAIL_ACT_T"])
+            if delay > 0.1:  # PX4 holds first; the user may take over meanwhile
+                self._texts.append(_text(m.SEVERITY_CRITICAL, f"Failsafe activated: entering Hold for {delay:.0f} seconds"))
+                self._failsafe_due = (target, t + delay)
+                if self.mode != m.AUTO_LOITER:
+                    self._set_mode(m.AUTO_LOITER)
+            else:
+                self._texts.append(_text(m.SEVERITY_CRITICAL, "Failsafe activated"))
+                self._set_mode(target)
+
+    def _check_failsafe_delay(self, t: float) -> None:
+        if self._failsafe_due is not None and t >= self._failsafe_due[1]:
+            target, _ = self._failsafe_due
+            self._failsafe_due = None
+            self._set_mode(target)

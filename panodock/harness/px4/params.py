@@ -49,7 +49,7 @@ TABLE = Path(__file__).with_name("px4_sitl_params.json")  # written by make_para
 
 # What the simulated vehicle models (drives behaviour); the rest are served and stored only.
 MODELLED = frozenset({
-    "BAT_CRIT_THR", "BAT_EMERGEN_THR", "BAT_LOW_THR", "COM_DISARM_LAND", "COM_DISARM_PRFLT", "COM_LOW_BAT_ACT",
+    "BAT_CRIT_THR", "BAT_EMERGEN_THR", "BAT_LOW_THR", "COM_DISARM_LAND", "COM_DISARM_PRFLT", "COM_FAIL_ACT_T", "COM_LOW_BAT_ACT",
     "COM_OBL_RC_ACT", "COM_OF_LOSS_T", "COM_RC_OVERRIDE", "COM_SPOOLUP_TIME", "LNDMC_XY_VEL_MAX", "LNDMC_Z_VEL_MAX",
     "MIS_TAKEOFF_ALT", "MPC_ACC_DOWN_MAX", "MPC_ACC_HOR", "MPC_ACC_UP_MAX", "MPC_LAND_ALT1", "MPC_LAND_ALT2",
     "MPC_LAND_SPEED", "MPC_TKO_RAMP_T", "MPC_TKO_SPEED", "MPC_XY_CRUISE", "MPC_XY_P", "MPC_XY_VEL_MAX",

@@ -85,6 +85,7 @@ class ModelPorts:
                                 landed_state=m.landed_state, position=m.position_ned, velocity=m.velocity_ned,
                                 battery_remaining=m.battery_remaining,
                                 battery_low=battery_low(m.battery_charge_state),
+                                battery_charge_state=m.battery_charge_state,
                                 horizontal_accuracy=horizontal, vertical_accuracy=vertical)
 
     def submit_command(self, command: int, params: tuple[float, ...], *, timeout_s: float) -> _Answered:

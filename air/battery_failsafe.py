@@ -1,0 +1,84 @@
+"""Taking the landing back from PX4's critical-battery failsafe (pure).
+
+At the critical level PX4's battery failsafe (COM_LOW_BAT_ACT 2, as the preflight asks) holds for
+COM_FAIL_ACT_T (5 s), then lands where the vehicle is: blind, onto whoever walked under it. PX4's
+failsafe framework lets a user's mode change take over from it. Measured on PX4 SITL: critical in
+OFFBOARD, Hold 5.1 s, then Land; with OFFBOARD asked 1 s into the Hold, it was accepted and kept,
+and the emergency level then started a new failsafe of its own.
+
+The air unit takes the flight back once per flight, at the critical level only, and only where it
+can see: armed and in the air, PX4 in its failsafe's Hold, Land or Return, the battery reported
+critical (not emergency), the pad's feed known. The mission's own logic then flies the landing a
+low battery asks for (its emergency landing, away from people). At the emergency level, with the
+feed unknown, or once OFFBOARD is refused, PX4 keeps the flight (the pilot state): a failsafe is
+never fought twice. ``PDA_BAT_TAKEBACK`` 0 leaves every battery failsafe to PX4.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from air.battery import battery_text
+from air.mission_commands import CommandBook, Note
+from air.mission_config import MissionConfig
+from air.mission_types import CommandKind, FeedSnapshot, State, VehicleSnapshot
+from panodock.px4 import (AIRBORNE_LANDED_STATES, CHARGE_STATE_CRITICAL, MAIN_AUTO, SUB_AUTO_LAND, SUB_AUTO_LOITER,
+                          SUB_AUTO_RTL)
+
+FAILSAFE_SUB_MODES = frozenset({SUB_AUTO_LOITER, SUB_AUTO_LAND, SUB_AUTO_RTL})
+
+
+def in_battery_failsafe(vehicle: VehicleSnapshot) -> bool:
+    """PX4 at the critical level, in one of its battery failsafe's modes (Hold, Land, Return)."""
+    return (vehicle.main_mode == MAIN_AUTO and vehicle.sub_mode in FAILSAFE_SUB_MODES
+            and vehicle.battery_charge_state == CHARGE_STATE_CRITICAL)
+
+
+class BatteryTakeback:
+    """Asks OFFBOARD back while PX4's critical-battery failsafe has the flight; see the module docstring."""
+
+    def __init__(self, config: MissionConfig, commands: CommandBook, note: Note) -> None:
+        self.enabled = bool(config.battery_takeback)
+        self._timeout_s = config.command_timeout_s
+        self._commands = commands
+        self._note = note
+        self.started_at: float | None = None  # when the take-back began (None: none so far)
+        self.finished = False  # back in OFFBOARD, or given up: never again this flight
+
+    @property
+    def active(self) -> bool:
+        return self.started_at is not None and not self.finished
+
+    def _allowed(self, vehicle: VehicleSnapshot, feed: FeedSnapshot) -> bool:
+        return (self.enabled and not self.finished and vehicle.armed and in_battery_failsafe(vehicle)
+                and vehicle.landed_state in AIRBORNE_LANDED_STATES and feed.known)
+
+    def step(self, vehicle: VehicleSnapshot, feed: FeedSnapshot, data: dict[str, Any]) -> bool:
+        """Out of OFFBOARD at ``vehicle.t``: True while the flight is being taken back (OFFBOARD asked,
+        the mission's logic going on); False hands it over (the pilot state)."""
+        t, kind = vehicle.t, CommandKind.SET_OFFBOARD
+        if not self._allowed(vehicle, feed):
+            if self.active:  # the failsafe moved on (emergency, a pilot, the ground) or the pad went blind
+                self.finished = True
+            return False
+        starting = self.started_at is None
+        offboard = self._commands.renew(kind) if starting else self._commands.slot(kind)
+        if offboard.accepted_at is not None and t - offboard.accepted_at >= self._timeout_s:
+            self._commands.failed(offboard, t, f"accepted but the main mode still shows {vehicle.main_mode}")
+        if offboard.exhausted:
+            self.finished = True
+            return False
+        if starting:
+            self.started_at = t
+            self._note(f"PX4's critical-battery failsafe took the flight ({battery_text(vehicle)}), blind to people: "
+                       "taking it back in OFFBOARD to land away from them", "battery_takeback", data)
+        if offboard.due(t):
+            self._commands.ask(kind, "taking the flight back from PX4's battery failsafe", t)
+        return True
+
+    def back(self, state: State) -> None:
+        """OFFBOARD shows: a take-back in progress is done (once)."""
+        if self.active:
+            self.finished = True
+            self._note("OFFBOARD back from PX4's battery failsafe: the mission flies the landing", "battery_takeback_done",
+                       {"state": state.value})
