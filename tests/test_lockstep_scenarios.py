@@ -35,6 +35,17 @@ def test_alpha_moves_the_spot_away_from_the_person_nearest_the_pad():
     assert distances[0] < distances[1] < distances[2]
 
 
+def test_left_to_px4_the_critical_battery_failsafe_lands_on_the_person_the_take_back_lands_away_from():
+    scenario = load_scenario("critical_battery")
+    left = scenario.__class__(**{**scenario.__dict__, "params": {"PDA_BAT_TAKEBACK": 0}})
+    result = run_lockstep(left, seed=0, mission_factory=Mission)
+    assert result.outcome == "pilot" and result.states[-1] == "PILOT"
+    assert [v.split(":")[0] for v in result.violations] == ["prop_exposure", "descent_in_zone", "touchdown_near_person"]
+    taken = run_lockstep(scenario, seed=0, mission_factory=Mission)
+    assert taken.outcome == "landed" and "PILOT" not in taken.states and taken.violations == []
+    assert taken.min_person_distance_at_touchdown > 2.0
+
+
 def test_small_monte_carlo_batch_breaks_no_rule():
     report = run_monte_carlo(24, seed=7, algorithm="ours", workers=1)
     assert report["runs"] == 24 and report["crashed"] == 0
