@@ -10,10 +10,9 @@ MISSION, LANDING, HOLD).
 Decisions
 ---------
 * Time is ``VehicleSnapshot.t``; it must never go backwards (ValueError).
-* Command results reported with :meth:`Flight.command_result` take effect at the next
-  :meth:`Flight.step`. A command with no result after ``command_timeout_s`` counts as failed
-  (the shell may also report the timeout; whichever comes first counts, the other is ignored).
-  Results for a command that is not outstanding are ignored.
+* Command results (:meth:`Flight.command_result`) take effect at the next :meth:`Flight.step`. A command
+  with no result after ``command_timeout_s`` counts as failed (the shell may also report the timeout;
+  whichever comes first counts). Results for a command that is not outstanding are ignored.
 * Failed SET_OFFBOARD / ARM / LAND_HERE / DISARM are retried after ``offboard_backoff_s * 2**(n-1)``
   (n: failed attempts so far), at most ``offboard_retries`` times after the first try.
 * INIT asks ARM only once an accepted SET_OFFBOARD ack and the OFFBOARD mode have both been seen;
@@ -52,7 +51,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from air.battery import battery_is_low, battery_text
-from air.battery_failsafe import BatteryTakeback
+from air.battery_failsafe import HAND_OVER, WAIT, BatteryTakeback
 from air.descent import Descent
 from air.hold_watch import HoldWatch
 from air.mission_commands import CommandBook
@@ -195,8 +194,9 @@ class Flight:
             self.battery_takeback.back(state)
         elif self._offboard_seen and not (state is State.LANDING and self.descent.mode_is_ours(vehicle)):
             data = {"main_mode": mode, "sub_mode": vehicle.sub_mode, "armed": vehicle.armed}
-            if vehicle.armed and self.battery_takeback.step(vehicle, feed, data):
-                return False
+            verdict = self.battery_takeback.step(vehicle, feed, data) if vehicle.armed else HAND_OVER
+            if verdict != HAND_OVER:
+                return verdict == WAIT  # WAIT: PX4's Hold may be its battery failsafe's, not yet reported
             if vehicle.armed:
                 self.log.go(State.PILOT, f"main mode left OFFBOARD (now {mode}) while armed: the pilot or PX4 has "
                             "control; no setpoint or command ever again", "pilot_takeover", data)

@@ -339,6 +339,26 @@ def test_px4s_battery_failsafe_is_left_to_px4_at_the_emergency_level_blind_when_
     assert m.state is State.PILOT and d.commands == () and "battery_takeback" not in causes(d)
 
 
+def test_a_hold_whose_critical_level_is_not_reported_yet_waits_a_second_without_commanding() -> None:
+    """PX4's HEARTBEAT can show the failsafe's Hold before BATTERY_STATUS (2 Hz) shows the level."""
+    m = Mission(config())
+    rig = hovering(m)
+    d = rig.step(30.0, people((1.0, 0.0)), mode=4, sub=3)
+    assert m.state is State.HOVER and d.commands == () and d.events == () and d.setpoint is not None
+    d = rig.step(30.5, people((1.0, 0.0)), battery=0.06, low=True, charge=CRITICAL)
+    assert kinds(d) == [OFF] and causes(d)[0] == "battery_takeback"
+
+
+def test_a_hold_that_stays_unexplained_for_a_second_is_a_pilots() -> None:
+    m = Mission(config())
+    rig = hovering(m)
+    rig.step(30.0, people((1.0, 0.0)), mode=4, sub=3)
+    assert m.state is State.HOVER
+    d = rig.step(31.0, people((1.0, 0.0)))
+    assert m.state is State.PILOT and d.commands == ()
+    assert rig.step(31.5, people((1.0, 0.0)), battery=0.06, low=True, charge=CRITICAL).commands == ()
+
+
 def test_a_refused_take_back_hands_the_flight_to_px4() -> None:
     m = Mission(config(offboard_retries=0))
     rig = hovering(m)
