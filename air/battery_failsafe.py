@@ -9,7 +9,8 @@ and the emergency level then started a new failsafe of its own.
 The air unit takes the flight back once per flight, at the critical level only, and only where it
 can see: armed and in the air, PX4 in its failsafe's Hold, Land or Return, the battery reported
 critical (not emergency), the pad's feed known. PX4's BATTERY_STATUS (2 Hz) may come after the
-HEARTBEAT that shows the failsafe's Hold: out of OFFBOARD into Hold, the air unit waits up to
+HEARTBEAT that shows the failsafe's Hold: out of OFFBOARD into Hold (or Land, Return: with
+COM_FAIL_ACT_T 0 PX4 skips the Hold), the air unit waits up to
 ``REPORT_WAIT_S`` for the critical level to be reported, commanding nothing (its setpoints keep
 streaming, as OFFBOARD needs), before it counts the mode change as a pilot's. The mission's own
 logic then flies the landing a
@@ -69,7 +70,7 @@ class BatteryTakeback:
         if not (self._could(vehicle, feed) and in_battery_failsafe(vehicle)):
             if self.active:  # the failsafe moved on (emergency, a pilot, the ground) or the pad went blind
                 self.finished = True
-            held = vehicle.main_mode == MAIN_AUTO and vehicle.sub_mode == SUB_AUTO_LOITER
+            held = vehicle.main_mode == MAIN_AUTO and vehicle.sub_mode in FAILSAFE_SUB_MODES
             unreported = vehicle.battery_charge_state < CHARGE_STATE_CRITICAL
             if (not self.active and not self.finished and held and unreported and self._could(vehicle, feed)
                     and t - self._left_at < REPORT_WAIT_S):

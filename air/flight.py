@@ -39,7 +39,7 @@ Decisions
 * Disarmed: LANDED in LANDING, and elsewhere when PX4 reports the vehicle on the ground after a
   descent of this flight (PX4's auto-disarm after a touchdown); ABORTED otherwise.
 * PX4 link loss (not connected, or no position): no decision at all; the last setpoint's position is
-  held without its velocity feed-forward (a descent stops, not blind); an event as it goes and comes.
+  held without its velocity feed-forward (a descent stops, not blind); one event as it goes, one back.
 * A low battery during TAKEOFF (once off the ground) or MISSION goes to PRELANDING at once (not in
   the paper's algorithm: it has no battery rule).
 """

@@ -273,7 +273,9 @@ def test_pilot_takeover_is_never_fought(where: str) -> None:
 def test_px4_failsafe_land_mid_flight_counts_as_a_takeover() -> None:
     m = Mission(config())
     rig = to_prelanding(m)
-    rig.step(2.5, mode=4, sub=6)
+    assert rig.step(2.5, mode=4, sub=6).commands == ()  # a battery failsafe's level may not be reported yet
+    assert m.state is State.PRELANDING
+    rig.step(3.5)
     assert m.state is State.PILOT
 
 
