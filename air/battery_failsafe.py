@@ -7,10 +7,11 @@ OFFBOARD, Hold 5.1 s, then Land; with OFFBOARD asked 1 s into the Hold, it was a
 and the emergency level then started a new failsafe of its own.
 
 The air unit takes the flight back once per flight, at the critical level only, and only where it
-can see: armed and in the air, PX4 in its failsafe's Hold, Land or Return, the battery reported
-critical (not emergency), the pad's feed known. PX4's BATTERY_STATUS (2 Hz) may come after the
-HEARTBEAT that shows the failsafe's Hold: out of OFFBOARD into Hold (or Land, Return: with
-COM_FAIL_ACT_T 0 PX4 skips the Hold), the air unit waits up to
+can see: armed and in the air, PX4 in its failsafe's Hold (with COM_FAIL_ACT_T > 0 PX4's battery
+failsafe always begins so), the battery reported critical (not emergency), the pad's feed known.
+Land or Return is never taken back: that is what a pilot who sees the battery critical would
+choose, and a pilot is never fought. PX4's BATTERY_STATUS (2 Hz) may come after the HEARTBEAT
+that shows the failsafe's Hold: out of OFFBOARD into Hold, the air unit waits up to
 ``REPORT_WAIT_S`` for the critical level to be reported, commanding nothing (its setpoints keep
 streaming, as OFFBOARD needs), before it counts the mode change as a pilot's. The mission's own
 logic then flies the landing a
@@ -27,18 +28,19 @@ from air.battery import battery_text
 from air.mission_commands import CommandBook, Note
 from air.mission_config import MissionConfig
 from air.mission_types import CommandKind, FeedSnapshot, State, VehicleSnapshot
-from panodock.px4 import (AIRBORNE_LANDED_STATES, CHARGE_STATE_CRITICAL, MAIN_AUTO, SUB_AUTO_LAND, SUB_AUTO_LOITER,
-                          SUB_AUTO_RTL)
+from panodock.px4 import AIRBORNE_LANDED_STATES, CHARGE_STATE_CRITICAL, MAIN_AUTO, SUB_AUTO_LOITER
 
-FAILSAFE_SUB_MODES = frozenset({SUB_AUTO_LOITER, SUB_AUTO_LAND, SUB_AUTO_RTL})
 REPORT_WAIT_S = 1.0  # two BATTERY_STATUS periods
 TAKE_BACK, WAIT, HAND_OVER = "take_back", "wait", "hand_over"
 
 
+def in_hold(vehicle: VehicleSnapshot) -> bool:
+    return vehicle.main_mode == MAIN_AUTO and vehicle.sub_mode == SUB_AUTO_LOITER
+
+
 def in_battery_failsafe(vehicle: VehicleSnapshot) -> bool:
-    """PX4 at the critical level, in one of its battery failsafe's modes (Hold, Land, Return)."""
-    return (vehicle.main_mode == MAIN_AUTO and vehicle.sub_mode in FAILSAFE_SUB_MODES
-            and vehicle.battery_charge_state == CHARGE_STATE_CRITICAL)
+    """PX4 at the critical level, in its battery failsafe's Hold."""
+    return in_hold(vehicle) and vehicle.battery_charge_state == CHARGE_STATE_CRITICAL
 
 
 class BatteryTakeback:
@@ -68,11 +70,10 @@ class BatteryTakeback:
         t, kind = vehicle.t, CommandKind.SET_OFFBOARD
         self._left_at = t if self._left_at is None else self._left_at
         if not (self._could(vehicle, feed) and in_battery_failsafe(vehicle)):
-            if self.active:  # the failsafe moved on (emergency, a pilot, the ground) or the pad went blind
+            if self.active:  # the failsafe moved on (Land, emergency, a pilot, the ground) or the pad went blind
                 self.finished = True
-            held = vehicle.main_mode == MAIN_AUTO and vehicle.sub_mode in FAILSAFE_SUB_MODES
             unreported = vehicle.battery_charge_state < CHARGE_STATE_CRITICAL
-            if (not self.active and not self.finished and held and unreported and self._could(vehicle, feed)
+            if (not self.active and not self.finished and in_hold(vehicle) and unreported and self._could(vehicle, feed)
                     and t - self._left_at < REPORT_WAIT_S):
                 return WAIT
             return HAND_OVER

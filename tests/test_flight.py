@@ -273,9 +273,7 @@ def test_pilot_takeover_is_never_fought(where: str) -> None:
 def test_px4_failsafe_land_mid_flight_counts_as_a_takeover() -> None:
     m = Mission(config())
     rig = to_prelanding(m)
-    assert rig.step(2.5, mode=4, sub=6).commands == ()  # a battery failsafe's level may not be reported yet
-    assert m.state is State.PRELANDING
-    rig.step(3.5)
+    rig.step(2.5, mode=4, sub=6)
     assert m.state is State.PILOT
 
 
@@ -336,7 +334,7 @@ def test_px4s_battery_failsafe_is_left_to_px4_at_the_emergency_level_blind_when_
     m = Mission(config(battery_takeback=0 if case == "parameter_off" else 1))
     rig = hovering(m)
     feed = UNKNOWN if case == "feed_unknown" else people((1.0, 0.0))
-    d = rig.step(30.0, feed, mode=4, sub=6, battery=0.04, low=True, charge=EMERGENCY if case == "emergency" else CRITICAL,
+    d = rig.step(30.0, feed, mode=4, sub=3, battery=0.04, low=True, charge=EMERGENCY if case == "emergency" else CRITICAL,
                  landed=1 if case == "on_the_ground" else 2)
     assert m.state is State.PILOT and d.commands == () and "battery_takeback" not in causes(d)
 
@@ -359,6 +357,14 @@ def test_a_hold_that_stays_unexplained_for_a_second_is_a_pilots() -> None:
     d = rig.step(31.0, people((1.0, 0.0)))
     assert m.state is State.PILOT and d.commands == ()
     assert rig.step(31.5, people((1.0, 0.0)), battery=0.06, low=True, charge=CRITICAL).commands == ()
+
+
+def test_a_land_or_return_at_the_critical_level_is_never_taken_back_a_pilot_may_have_chosen_it() -> None:
+    for sub in (6, 5):
+        m = Mission(config())
+        rig = hovering(m)
+        d = rig.step(30.0, people((1.0, 0.0)), mode=4, sub=sub, battery=0.06, low=True, charge=CRITICAL)
+        assert m.state is State.PILOT and d.commands == ()
 
 
 def test_a_refused_take_back_hands_the_flight_to_px4() -> None:
