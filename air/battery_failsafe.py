@@ -38,11 +38,6 @@ def in_hold(vehicle: VehicleSnapshot) -> bool:
     return vehicle.main_mode == MAIN_AUTO and vehicle.sub_mode == SUB_AUTO_LOITER
 
 
-def in_battery_failsafe(vehicle: VehicleSnapshot) -> bool:
-    """PX4 at the critical level, in its battery failsafe's Hold."""
-    return in_hold(vehicle) and vehicle.battery_charge_state == CHARGE_STATE_CRITICAL
-
-
 class BatteryTakeback:
     """Asks OFFBOARD back while PX4's critical-battery failsafe has the flight; see the module docstring."""
 
@@ -69,14 +64,13 @@ class BatteryTakeback:
         not reported yet (no logic, no command), HAND_OVER (the pilot state)."""
         t, kind = vehicle.t, CommandKind.SET_OFFBOARD
         self._left_at = t if self._left_at is None else self._left_at
-        if not (self._could(vehicle, feed) and in_battery_failsafe(vehicle)):
+        held = self._could(vehicle, feed) and in_hold(vehicle)
+        level = vehicle.battery_charge_state
+        if not (held and level == CHARGE_STATE_CRITICAL):
+            waiting = held and not self.active and level < CHARGE_STATE_CRITICAL and t - self._left_at < REPORT_WAIT_S
             if self.active:  # the failsafe moved on (Land, emergency, a pilot, the ground) or the pad went blind
                 self.finished = True
-            unreported = vehicle.battery_charge_state < CHARGE_STATE_CRITICAL
-            if (not self.active and not self.finished and in_hold(vehicle) and unreported and self._could(vehicle, feed)
-                    and t - self._left_at < REPORT_WAIT_S):
-                return WAIT
-            return HAND_OVER
+            return WAIT if waiting else HAND_OVER
         starting = self.started_at is None
         offboard = self._commands.renew(kind) if starting else self._commands.slot(kind)
         if offboard.accepted_at is not None and t - offboard.accepted_at >= self._timeout_s:
