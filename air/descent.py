@@ -41,6 +41,10 @@ the touchdown and the disarm.
   (allowed then, 1,000 development runs had 12 runs with a violation against 9, the extra ones
   after PX4's critical-battery failsafe). Below the floor no pause is taken (the last half metre
   takes under a second).
+* Pad-relative: the ramp's and the pauses' setpoints ask to be held relative to the pad
+  (``Setpoint.pad_relative``): with a valid pad fix :class:`air.pad_frame.PadFrame` flies their
+  north/east by a velocity loop closed on the pad-relative position, which PX4's own hold swings
+  about by half a metre and more.
 * No trim: the ramp's north/east setpoint is the target itself. PX4's hold swings about its
   setpoint (:mod:`air.hold_watch`); an integral of the horizontal error (the trim this descent
   had) chased that swing. On real PX4 SITL, flights of ``clear``, ``person_stays`` and
@@ -225,13 +229,13 @@ class Descent:
                 return Setpoint(self._stream_point)
             return None
         if vehicle is not None and self._aligning(vehicle):
-            return Setpoint((north, east, self._paused_d))
+            return Setpoint((north, east, self._paused_d), pad_relative=True)
         ground_d = self._geometry.require_centre()[2]
         if vehicle is not None and self._slow_from is None and self._in_slow_part(vehicle):
             self._slow_from = (self._log.t, self._ramp_depth())
         speed = self._config.landing_speed if self._slow_from is not None else self._config.fast_descent_speed
         depth = min(ground_d, self._ramp_depth())  # only a held setpoint uses it
-        return Setpoint((north, east, depth), velocity=(0.0, 0.0, speed), down_by_velocity=True)
+        return Setpoint((north, east, depth), velocity=(0.0, 0.0, speed), down_by_velocity=True, pad_relative=True)
 
     def time_to_touchdown(self, vehicle: VehicleSnapshot) -> float:
         """Seconds the ramp takes from the vehicle's height to the ground: fast down to the slow part

@@ -178,8 +178,8 @@ class Flight:
         if self._link_up is not None:
             self._link_up = False
         held = self._last_setpoint
-        if held is not None and held.position is not None and held.velocity is not None:
-            held = Setpoint(held.position, yaw=held.yaw)  # no feed-forward: a descent stops, blind
+        if held is not None and held.position is not None and (held.velocity is not None or held.pad_relative):
+            held = Setpoint(held.position, yaw=held.yaw)  # a plain position: a descent stops, blind
         return held
 
     def _decide(self, setpoint: Setpoint | None) -> Decision:

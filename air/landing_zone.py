@@ -124,7 +124,7 @@ class LandingZone:
                 State.HOLD: self._remembering(self._logic_hold),
             },
             aim={
-                State.PRELANDING: lambda v: Setpoint(self._geometry.prelanding_point()),
+                State.PRELANDING: lambda v: Setpoint(self._geometry.prelanding_point(), pad_relative=True),
                 State.RETREAT: lambda v: Setpoint(self._climb_leg or self._retreat_point(v)),
                 State.HOVER: lambda v: Setpoint(self._climb_leg or self._retreat_point(v)),
                 State.EMERGENCY_LANDING: self._aim_emergency,
@@ -353,7 +353,7 @@ class LandingZone:
             return Setpoint(self._climb_leg)
         spot = self.spots.spot
         if spot is not None:
-            return Setpoint((spot[0], spot[1], self._geometry.safe_d(vehicle)))
+            return Setpoint((spot[0], spot[1], self._geometry.safe_d(vehicle)), pad_relative=True)
         assert self._hover_point is not None
         return Setpoint(self._hover_point)
 

@@ -135,12 +135,16 @@ class Setpoint:
     ``down_by_velocity``: north and east are held by position, D by ``velocity[2]`` alone (the
     position's D and the N/E velocity are not sent): PX4's land detector recognises a landing only
     under a commanded descent. The position's D is where a held setpoint (PX4 link loss) stops.
+    ``pad_relative``: the position is to be held relative to the pad as closely as the pad fix allows
+    (the final descent and its pauses): :class:`air.pad_frame.PadFrame` flies it by a velocity loop
+    closed on the pad-relative position; without a valid fix it goes to PX4 as a position.
     """
 
     position: tuple[float, float, float] | None
     velocity: tuple[float, float, float] | None = None
     yaw: float | None = None
     down_by_velocity: bool = False
+    pad_relative: bool = False
 
     def __post_init__(self) -> None:
         _set(self, "position", _optional_vector(self.position, 3, "Setpoint.position"))
@@ -149,6 +153,8 @@ class Setpoint:
             raise ValueError("Setpoint needs a position, a velocity or both")
         if self.down_by_velocity and (self.position is None or self.velocity is None):
             raise ValueError("Setpoint.down_by_velocity needs a position (north, east) and a velocity (down)")
+        if self.pad_relative and self.position is None:
+            raise ValueError("Setpoint.pad_relative needs a position to hold")
         if self.yaw is not None:
             _set(self, "yaw", _finite(self.yaw, "Setpoint.yaw"))
 

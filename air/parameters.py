@@ -112,6 +112,10 @@ _AIR_SPECS = [
     P("PDA_FIX_GATE", "float", 4.0, 2.0, 20.0, "",
       "A fix whose innovation exceeds this many standard deviations is rejected (a jump beyond the drift); "
       "10 such fixes in a row that agree restart the estimate."),
+    P("PDA_FIX_XY_P", "float", 3.0, 0.0, 6.0, "1/s",
+      "Gain of the pad-relative velocity loop that flies the final descent's north/east with a valid pad fix "
+      "(metres per second per metre off the spot, plus the fix's measured rate of PX4's drift); 0: PX4 holds the "
+      "corrected position itself (on PX4 SITL it swings 0.5-1 m about it in truth)."),
     P("PDA_SYSID", "int32", 1, 1, 255, "", "MAVLink system id of the vehicle (same as PX4's MAV_SYS_ID)."),
 ]
 

@@ -337,11 +337,18 @@ def _metres(value: float) -> float | None:
 
 
 class SetpointStreamer:
-    """Streams the current setpoint at ``rate_hz`` from its own thread; None = send nothing."""
+    """Streams the current setpoint at ``rate_hz`` from its own thread; None = send nothing.
 
-    def __init__(self, vehicle: Px4Vehicle, rate_hz: float, *, realtime_priority: int = 0) -> None:
+    A setpoint flown by velocity alone (the pad-relative loop's) is a command for the next tick,
+    not a place: left unrenewed for ``velocity_max_age_s`` (the mission's tick stalled) it is sent
+    with no horizontal velocity, so the vehicle stops where it is rather than going on."""
+
+    def __init__(self, vehicle: Px4Vehicle, rate_hz: float, *, realtime_priority: int = 0,
+                 velocity_max_age_s: float = 0.5) -> None:
         self._vehicle = vehicle
         self._setpoint: Setpoint | None = None
+        self._set_at = 0.0
+        self.velocity_max_age_s = velocity_max_age_s
         self.sent_times: list[float] = []
         self.record_times = False
         self._sender = PeriodicTask(self._tick, 1.0 / rate_hz, clock=vehicle.clock, name="setpoints",
@@ -357,10 +364,14 @@ class SetpointStreamer:
 
     @setpoint.setter
     def setpoint(self, value: Setpoint | None) -> None:
+        self._set_at = self._vehicle.clock.now()
         self._setpoint = value  # one reference assignment: atomic
 
     def _tick(self) -> None:
         sp = self._setpoint
+        if sp is not None and sp.position is None and sp.velocity is not None \
+                and self._vehicle.clock.now() - self._set_at > self.velocity_max_age_s:
+            sp = Setpoint(None, velocity=(0.0, 0.0, sp.velocity[2]), yaw=sp.yaw)
         if sp is not None:
             self._vehicle.send_setpoint(sp)
             if self.record_times:

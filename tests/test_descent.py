@@ -30,7 +30,7 @@ from tests.mission_rig import (
 def down(d: float, speed: float = 0.5) -> Setpoint:
     """The descent's setpoint: north/east held on the pad, commanded down at ``speed``; ``d`` is
     where a held setpoint would stop (never below the ground, D 0)."""
-    return Setpoint((0.0, 0.0, d), velocity=(0.0, 0.0, speed), down_by_velocity=True)
+    return Setpoint((0.0, 0.0, d), velocity=(0.0, 0.0, speed), down_by_velocity=True, pad_relative=True)
 
 
 def test_descent_is_commanded_down_by_velocity_until_disarmed() -> None:
@@ -84,7 +84,7 @@ def test_person_reaching_the_spot_during_the_descent_climbs_and_replans() -> Non
     rig.step(19.5, people((-1.25, 0.25)), pos=(-1.0, 0.0, -2.5))
     assert m.outcome == "holding" and len(solver.problems) == 2  # infeasible: hover at the safe height
     d = rig.step(20.5, people((-1.25, 0.25)))
-    assert causes(d) == ["spot_chosen"] and d.setpoint == Setpoint((0.0, 1.0, -2.5))
+    assert causes(d) == ["spot_chosen"] and d.setpoint == Setpoint((0.0, 1.0, -2.5), pad_relative=True)
 
 
 def test_surely_low_the_spot_descent_goes_on_past_someone_approaching_and_stops_the_motors_at_contact() -> None:
@@ -93,7 +93,7 @@ def test_surely_low_the_spot_descent_goes_on_past_someone_approaching_and_stops_
     # 0.375 m high, sinking: under the 0.5 m of a sure low; someone 0.35 m from the spot
     d = rig.step(19.0, people((-1.25, 0.25)), pos=(-1.0, 0.0, -0.375), vel=(0.0, 0.0, 0.5))
     assert m.state is State.LANDING and causes(d) == []
-    assert d.setpoint == Setpoint((-1.0, 0.0, -2.0), velocity=(0.0, 0.0, 0.5), down_by_velocity=True)
+    assert d.setpoint == Setpoint((-1.0, 0.0, -2.0), velocity=(0.0, 0.0, 0.5), down_by_velocity=True, pad_relative=True)
     d = rig.step(19.5, people((-1.25, 0.25)), pos=(-1.0, 0.0, -0.125), vel=(0.0, 0.0, 0.0))  # stopped by the ground
     assert m.state is State.LANDING and kinds(d) == [CommandKind.MOTOR_STOP]
 
@@ -168,7 +168,7 @@ def test_climb_comes_before_the_new_spot() -> None:
     d = rig.step(19.0, people((-1.25, 0.0)), pos=(-1.0, 0.0, -0.5))
     assert m.target_spot is None and d.setpoint == Setpoint((-1.0, 0.0, -2.5))  # no new spot before the climb
     d = rig.step(19.5, people((-1.25, 0.0)), pos=(-1.0, 0.0, -2.5))
-    assert m.target_spot == (0.0, 1.0) and d.setpoint == Setpoint((0.0, 1.0, -2.5))
+    assert m.target_spot == (0.0, 1.0) and d.setpoint == Setpoint((0.0, 1.0, -2.5), pad_relative=True)
 
 
 def test_unknown_feed_during_the_descent_stops_and_holds_above_the_target() -> None:
@@ -185,14 +185,14 @@ def test_px4_link_loss_during_a_descent_stops_it_where_it_had_got_to() -> None:
     m = Mission(config(), solver=FakeSolver(ok(-1.0, 0.0)))
     rig = descending_to_the_spot(m)
     ramp = rig.step(19.0, people((1.0, 0.0)), pos=(-1.0, 0.0, -2.0)).setpoint
-    assert ramp == Setpoint((-1.0, 0.0, -2.0), velocity=(0.0, 0.0, 0.5), down_by_velocity=True)
+    assert ramp == Setpoint((-1.0, 0.0, -2.0), velocity=(0.0, 0.0, 0.5), down_by_velocity=True, pad_relative=True)
     d = rig.step(19.5, people((1.0, 0.0)), connected=False)
     assert causes(d) == ["px4_link_lost"] and d.setpoint == Setpoint((-1.0, 0.0, -2.0))  # no feed-forward
     assert rig.step(20.0, people((1.0, 0.0))).setpoint == Setpoint((-1.0, 0.0, -2.0))
     assert m.state is State.LANDING
     d = rig.step(20.5, people((1.0, 0.0)), connected=True, pos=(-1.0, 0.0, -0.375))
     assert causes(d) == ["px4_link_back"]  # the ramp restarts where the vehicle is, not 1.5 s ahead
-    assert d.setpoint == Setpoint((-1.0, 0.0, -0.375), velocity=(0.0, 0.0, 0.5), down_by_velocity=True)
+    assert d.setpoint == Setpoint((-1.0, 0.0, -0.375), velocity=(0.0, 0.0, 0.5), down_by_velocity=True, pad_relative=True)
 
 
 def test_a_descent_in_ground_contact_is_committed() -> None:

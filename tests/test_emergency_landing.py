@@ -27,11 +27,11 @@ from tests.mission_rig import (
 def test_emergency_landing_flies_to_the_spot_and_lands_there() -> None:
     m = Mission(config(), solver=FakeSolver(ok(-1.0, 0.0)))
     rig = hovering(m)
-    assert rig.step(17.5, people((1.0, 0.0))).setpoint == Setpoint((-1.0, 0.0, -2.5))  # at the safe height
+    assert rig.step(17.5, people((1.0, 0.0))).setpoint == Setpoint((-1.0, 0.0, -2.5), pad_relative=True)  # at the safe height
     d = rig.step(18.0, people((1.0, 0.0)), pos=(-0.875, 0.0, -2.5))
     assert m.state is State.LANDING and d.events[0].reason == ("above the emergency spot (-1.00, 0.00) at the safe "
                                                                "height: descending")
-    down = {"velocity": (0.0, 0.0, 0.5), "down_by_velocity": True}
+    down = {"velocity": (0.0, 0.0, 0.5), "down_by_velocity": True, "pad_relative": True}
     assert d.setpoint == Setpoint((-1.0, 0.0, -2.5), **down)
     assert rig.step(21.0, people((0.0, 0.0)), pos=(-1.0, 0.0, -1.0)).setpoint == Setpoint((-1.0, 0.0, -1.0), **down)
     assert m.state is State.LANDING  # the pad zone is not the spot's business: only r_danger around the spot
@@ -60,7 +60,7 @@ def test_infeasible_spot_hovers_in_place_and_resolves_at_most_once_a_second() ->
     assert len(solver.problems) == 2
     assert causes(rig.step(19.5, people((1.0, 0.0)))) == ["spot_infeasible"]
     d = rig.step(20.5, people((1.0, 0.0)))
-    assert causes(d) == ["spot_chosen"] and d.setpoint == Setpoint((0.0, 1.0, -2.5)) and m.outcome is None
+    assert causes(d) == ["spot_chosen"] and d.setpoint == Setpoint((0.0, 1.0, -2.5), pad_relative=True) and m.outcome is None
 
 
 def test_infeasible_spot_and_the_zone_clears_goes_back_to_prelanding() -> None:
@@ -98,7 +98,7 @@ def test_person_reaching_the_spot_before_the_descent_replans() -> None:
     assert [e.reason for e in d.events] == ["person at 0.25 m from the spot, within 0.65 m: re-planning"]
     assert m.target_spot is None and d.setpoint == Setpoint((-0.5, 0.0, -2.5)) and len(solver.problems) == 1
     d = rig.step(18.5, people((-0.75, 0.0)), pos=(-0.5, 0.0, -2.5))  # climbed back: now re-planned
-    assert causes(d) == ["spot_chosen"] and d.setpoint == Setpoint((0.0, 1.0, -2.5))
+    assert causes(d) == ["spot_chosen"] and d.setpoint == Setpoint((0.0, 1.0, -2.5), pad_relative=True)
 
 
 def test_real_optimizer_gives_a_safe_spot() -> None:

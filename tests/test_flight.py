@@ -237,7 +237,7 @@ def test_waypoints_flown_in_order_then_prelanding() -> None:
     d = rig.step(3.5, pos=(3.0, 3.0, -3.0))
     assert m.state is State.PRELANDING
     assert [e.reason for e in d.events] == ["waypoint 2 of 2 reached: mission done, pre-landing"]
-    assert d.setpoint == Setpoint((1.0, 1.0, -1.0))
+    assert d.setpoint == Setpoint((1.0, 1.0, -1.0), pad_relative=True)
 
 
 @pytest.mark.parametrize(("in_mission", "battery", "low", "text"), [
@@ -253,7 +253,7 @@ def test_low_battery_cuts_takeoff_and_mission_short(in_mission: bool, battery: f
         rig.step(2.0, pos=(0.0, 0.0, -2.5), landed=2)
         assert m.state is State.MISSION
     d = rig.step(3.0, battery=battery, low=low, landed=2)
-    assert m.state is State.PRELANDING and d.setpoint == Setpoint(PRELAND)
+    assert m.state is State.PRELANDING and d.setpoint == Setpoint(PRELAND, pad_relative=True)
     assert [e.reason for e in d.events] == [f"{text}: going to the pre-landing point at once"]
 
 

@@ -27,14 +27,14 @@ from tests.mission_rig import (
 def test_prelanding_lands_after_the_clear_dwell_at_the_point() -> None:
     m = Mission(config())
     rig = to_prelanding(m)
-    assert rig.step(2.25).setpoint == Setpoint(PRELAND)
+    assert rig.step(2.25).setpoint == Setpoint(PRELAND, pad_relative=True)
     assert m.state is State.PRELANDING and rig.step(3.0).events == ()
     d = rig.step(3.25)
     assert m.state is State.LANDING
     assert d.events == (Event(3.25, "PRELANDING", "LANDING", "zone clear for 1.00 s at the pre-landing point: "
                               "landing on the pad", {"feed_known": True, "persons": 0, "in_zone": 0, "clear_s": 1.0,
                                                      "target": [0.0, 0.0]}, "zone_clear"),)
-    assert d.setpoint == Setpoint(PRELAND, velocity=(0.0, 0.0, 0.5), down_by_velocity=True)
+    assert d.setpoint == Setpoint(PRELAND, velocity=(0.0, 0.0, 0.5), down_by_velocity=True, pad_relative=True)
 
 
 def test_prelanding_waits_to_be_at_the_point() -> None:
@@ -75,7 +75,7 @@ def test_person_with_low_battery_goes_straight_to_emergency_landing() -> None:
         ("EMERGENCY_LANDING", "landing spot (-1.00, 0.00) chosen: optimum on the search rim"),
     ]
     assert solver.problems == [LandingProblem(((0.5, 0.0), (4.0, 4.0)), (0.0, 0.0), 1.0, 0.8, 3.0, 1.0)]  # r_d + margin
-    assert d.setpoint == Setpoint((-1.0, 0.0, -2.5)) and m.target_spot == (-1.0, 0.0)
+    assert d.setpoint == Setpoint((-1.0, 0.0, -2.5), pad_relative=True) and m.target_spot == (-1.0, 0.0)
     assert m.landing_solution == ok(-1.0, 0.0)
 
 
@@ -151,7 +151,7 @@ def test_retreat_then_hover_then_resume_after_the_dwell() -> None:
     rig.step(3.75)
     assert rig.step(4.5).events == () and m.state is State.HOVER
     d = rig.step(4.75)
-    assert m.state is State.PRELANDING and d.setpoint == Setpoint(PRELAND)
+    assert m.state is State.PRELANDING and d.setpoint == Setpoint(PRELAND, pad_relative=True)
     assert d.events[0].reason == "zone clear for 1.00 s: resuming pre-landing" and d.events[0].data["timer_s"] == 2.25
 
 

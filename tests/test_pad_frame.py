@@ -121,3 +121,64 @@ def test_the_position_history_is_stamped_when_the_position_came_not_at_the_tick(
     tick_stamped.observe(1.0, _snapshot(1.0, position=(1.0, -0.5, -3.0)), [])
     tick_stamped.observe(1.1, _snapshot(1.1, position=(1.1, -0.5, -3.0)), [])
     assert tick_stamped.history.at(1.0)[0] == pytest.approx(1.0)  # without a stamp: the tick's time
+
+
+def _fixed_frame(xy_gain: float) -> PadFrame:
+    frame = PadFrame((0.0, 0.0, 0.0), xy_gain=xy_gain)
+    for k in range(40):
+        frame.observe(k * 0.05, _snapshot(k * 0.05), [_above(k * 0.05)])
+    assert frame.valid and frame.correction == pytest.approx((1.0, -0.5), abs=0.01)
+    return frame
+
+
+def test_a_descent_setpoint_is_flown_by_a_velocity_loop_closed_on_the_pad_relative_position():
+    frame = _fixed_frame(3.0)
+    dn, de = frame.correction
+    # PX4 believes (1.0, -0.5): the vehicle is over the pad; the descent aims 0.1 m north, 0.05 m west of it
+    out = frame.to_local(Setpoint((0.1, -0.05, -2.5), velocity=(0.0, 0.0, 0.6), down_by_velocity=True, pad_relative=True, yaw=0.5))
+    assert out.position is None and out.yaw == 0.5
+    assert out.velocity == pytest.approx((3.0 * (0.1 + dn - 1.0), 3.0 * (-0.05 + de + 0.5), 0.6))
+    # half a metre off the spot: the horizontal speed is capped, its direction kept
+    near = frame.to_local(Setpoint((0.5, 0.0, -2.5), velocity=(0.0, 0.0, 0.6), down_by_velocity=True,
+                                   pad_relative=True))
+    assert math.hypot(near.velocity[0], near.velocity[1]) == pytest.approx(0.5)
+    assert near.velocity[0] > 0.49 and near.velocity[2] == 0.6
+    # two metres off: PX4's own position control flies there
+    far = frame.to_local(Setpoint((2.0, 0.0, -2.5), velocity=(0.0, 0.0, 0.6), down_by_velocity=True,
+                                  pad_relative=True))
+    assert far.position == pytest.approx((2.0 + dn, de, -2.5)) and far.down_by_velocity
+    # the point above a spot, or a descent's pause: the height held by the loop's own P term
+    pause = frame.to_local(Setpoint((0.0, 0.0, -2.6), pad_relative=True))
+    assert pause.position is None and pause.velocity == pytest.approx((3.0 * (dn - 1.0), 3.0 * (de + 0.5), 0.4))
+    assert frame.to_local(Setpoint((0.0, 0.0, -0.5), pad_relative=True)).velocity[2] == 1.0  # capped
+
+
+def test_the_loop_flies_on_for_two_seconds_after_the_last_fix_below_the_cameras_nearest_range():
+    frame = _fixed_frame(3.0)
+    descent = Setpoint((0.0, 0.0, -0.3), velocity=(0.0, 0.0, 0.5), down_by_velocity=True, pad_relative=True)
+    frame.observe(3.4, _snapshot(3.4), [])  # 1.45 s since the last fix: not valid for the margins ...
+    assert not frame.valid and frame.loop_ok
+    assert frame.to_local(descent).position is None  # ... still flown by the loop
+    frame.observe(4.0, _snapshot(4.0), [])  # 2.05 s: PX4 holds the corrected position
+    assert not frame.loop_ok and frame.to_local(descent).position is not None
+
+
+def test_without_the_gain_a_valid_fix_or_a_descent_the_setpoint_goes_to_px4_as_a_shifted_position():
+    descent = Setpoint((0.1, -0.05, -2.5), velocity=(0.0, 0.0, 0.6), down_by_velocity=True, pad_relative=True)
+    off = _fixed_frame(0.0).to_local(descent)
+    assert off.down_by_velocity and off.position == pytest.approx((1.1, -0.55, -2.5), abs=0.01)
+    frame = _fixed_frame(3.0)
+    hover = frame.to_local(Setpoint((0.0, 0.0, -3.0)))  # not asked to be held relative to the pad
+    assert hover.velocity is None and hover.position == pytest.approx(BELIEVED, abs=0.01)
+    plain_descent = frame.to_local(Setpoint((0.1, -0.05, -2.5), velocity=(0.0, 0.0, 0.6), down_by_velocity=True))
+    assert plain_descent.down_by_velocity and plain_descent.position is not None
+    frame.observe(60.0, _snapshot(60.0), [])  # no fix for a minute: not valid
+    assert not frame.valid
+    stale = frame.to_local(descent)
+    assert stale.down_by_velocity and stale.position is not None
+
+
+def test_the_gain_comes_from_its_parameter():
+    values = AIR_PARAMS.defaults()
+    assert pad_frame_from_params(values, (0.0, 0.0, 0.0)).xy_gain == values["PDA_FIX_XY_P"] == 3.0
+    assert pad_frame_from_params(values | {"PDA_FIX_XY_P": 0.0}, (0.0, 0.0, 0.0)).xy_gain == 0.0

@@ -464,3 +464,23 @@ def test_hold_on_the_ground_when_not_detected_landed_lifts_off() -> None:
     assert f.cmd(m.CMD_DO_SET_MODE, set_mode(m.MAIN_AUTO, m.SUB_AUTO_LOITER)) == m.MAV_RESULT_ACCEPTED
     f.run(8.0)
     assert -1.0 <= f.model.true_position_ned[2] <= -0.2
+
+
+def test_the_hold_swing_moves_a_vehicle_under_velocity_control_by_its_rate() -> None:
+    # Only the swing: no estimate bias or noise. PX4 holding a position holds the estimate at the
+    # setpoint plus the swing; flown by velocity, the vehicle moves with the swing's rate (PX4's
+    # velocity estimate is off by it on SIH), so the truth follows the swing either way.
+    from panodock.harness.px4.estimator import EstimatorNoise
+
+    noise = EstimatorNoise(xy_bias_std=0.0, z_bias_std=0.0, position_std=0.0, velocity_std=0.0, hold_swing_std=0.25)
+    f = Flight(Px4Model(seed=3, noise=noise))
+    f.airborne_offboard(2.5)
+    f.mask, f.velocity = VEL_ONLY, (0.0, 0.0, 0.0)
+    f.run(2.0)
+    start, swing0 = f.model.true_position_ned, f.model._swing.offset
+    f.run(6.0)
+    moved = (f.model.true_position_ned[0] - start[0], f.model.true_position_ned[1] - start[1])
+    swung = (f.model._swing.offset[0] - swing0[0], f.model._swing.offset[1] - swing0[1])
+    assert math.hypot(*swung) > 0.1  # the swing moved in those 6 s ...
+    # ... and the vehicle with it, its velocity loop lagging a little (without the rate it stays put)
+    assert math.hypot(moved[0] - swung[0], moved[1] - swung[1]) < 0.5 * math.hypot(*swung)

@@ -52,9 +52,15 @@ class HoldSwing:
     setpoint with a period of about 8 s: 0.24-0.55 m median, 0.32-0.86 m p95 over a 15 s hover,
     up to 0.65 m p95 under a descent (4 flights). That is SIH's heading estimate drifting (about
     0.5 deg/s, up to 35 deg) and PX4's loops turning their correction with it; modelled here by its
-    effect, not by the attitude loop: the controller holds the setpoint plus this offset. The
+    effect, not by the attitude loop: the controller holds the setpoint plus this offset, and its
+    velocity input carries the offset's rate, so a velocity setpoint is flown off by that rate too
+    (PX4's velocity estimate is off by tens of cm/s on SIH). The
     envelope changes over about 1 / (damping * 2 pi / period) s, so some hovers swing wide and
-    some barely.
+    some barely. Calibrated on PX4 SITL against the truth (2.5 m hover, 35-60 s phases): under
+    PX4's own hold the true position wandered 0.52-1.03 m RMS (here 0.46-0.63 m, seeds 0-2); under a
+    companion's velocity loop at gain 3 on the true position 0.1 s old, 0.08-0.13 m RMS, p95
+    0.14-0.24 m (here 0.12-0.13 m, p95 0.18-0.23 m). Before the rate was in the velocity input the
+    same loop held 0.015 m here: too kind to any loop but PX4's hold.
     """
 
     def __init__(self, rng: random.Random | None, noise: EstimatorNoise) -> None:
@@ -68,6 +74,11 @@ class HoldSwing:
     @property
     def offset(self) -> tuple[float, float]:
         return (self._x[0], self._x[1])
+
+    @property
+    def rate(self) -> tuple[float, float]:
+        """How fast the offset moves: the controller's velocity input carries it too."""
+        return (self._v[0], self._v[1])
 
     def update(self, dt: float) -> None:
         if self._rng is None:

@@ -382,10 +382,11 @@ class Px4Model:
             out = self._nav.update(dt, pos, cmdr.home, p, self._offboard)
         self._last_nav = out
         self._swing.update(dt)
-        sn, se = self._swing.offset  # the hold swings about the setpoint (HoldSwing)
+        sn, se = self._swing.offset  # the hold swings about the setpoint (HoldSwing) ...
+        svn, sve = self._swing.rate  # ... and a velocity setpoint is flown off by the swing's rate
         accel, yaw_rate, load = self._control.update(
             dt, p, out, armed=cmdr.armed, landed=self._land.landed, on_ground=body.on_ground,
-            pos=(pos[0] - sn, pos[1] - se, pos[2]), vel=vel, yaw=body.yaw,
+            pos=(pos[0] - sn, pos[1] - se, pos[2]), vel=(vel[0] - svn, vel[1] - sve, vel[2]), yaw=body.yaw,
         )
         thrust = self._thrust = load
         body.step(dt, accel, yaw_rate)
