@@ -16,7 +16,12 @@ camera the rays fix north and east whatever the height, and a slanted ray (the v
 pad, where a wrong height would shift the intersection most) also measures the height, from the
 parallax between rays. A fix's angular error is the larger of what its covariance says (across the
 ray, at the range the pad gave) and ``ray_sd_min_deg``; the vehicle's own estimate jitters by
-``position_sd_m``.
+``position_sd_m`` horizontally and by ``height_sd_m`` in height. A ray low over the horizon
+measures mostly height across it, and the height PX4 reports wanders by tens of centimetres near
+the ground: taken as exactly as a horizontal offset, it slid the estimate along the ray (on PX4
+SITL, a descent to a spot 1 m from the camera: the correction moved 0.14 m along the ray in the
+last second, and the vehicle touched down 0.30 m off the spot). Weighted by ``height_sd_m``, a
+steep ray keeps its weight and a low one moves the estimate along it little.
 
 Latency is compensated: the fix's capture time on the pad's clock is mapped through the TIMESYNC
 offset to the vehicle's clock (or, before the pad has answered, the arrival time less the pad's own
@@ -77,7 +82,8 @@ class PadFixConfig:
     prior_sigma_down_m: float = 0.5  # ... and its vertical error (PX4's height at boot)
     beacon_landed_m: float = 0.05  # beacon above the camera with the vehicle on the pad
     ray_sd_min_deg: float = 0.15  # the smallest angular error a fix is trusted to (rendered frames: p95 0.14-0.36)
-    position_sd_m: float = 0.03  # the vehicle's own estimate's jitter between fixes
+    position_sd_m: float = 0.03  # the vehicle's own estimate's jitter between fixes, horizontally ...
+    height_sd_m: float = 0.15  # ... and of its height, which wanders by tens of cm near the ground
     reset_after: int = 10
     reset_spread_m: float = 0.3
     reset_sigma_m: float = 0.3  # the horizontal uncertainty a reset starts from
@@ -213,7 +219,8 @@ class PadFixFilter:
         offset = self._beacon(vehicle) - x
         rng = max(_MIN_RANGE_M, float(offset @ d))
         cfg = self.config
-        r = np.eye(2) * ((self._ray_sd(rf.fix, basis) * rng) ** 2 + cfg.position_sd_m**2)
+        own = np.diag([cfg.position_sd_m**2, cfg.position_sd_m**2, cfg.height_sd_m**2])  # the vehicle's estimate
+        r = np.eye(2) * (self._ray_sd(rf.fix, basis) * rng) ** 2 + basis @ own @ basis.T
         return basis, basis @ offset, r
 
     def _implied(self, rf: ReceivedFix, vehicle: NDArray[np.float64]) -> NDArray[np.float64]:
