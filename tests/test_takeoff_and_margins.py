@@ -123,7 +123,7 @@ def test_landing_margin_grows_with_the_reported_accuracy_and_the_safe_height_wit
     assert d.setpoint == Setpoint((0.0, 0.0, -3.0))
     d = rig.step(3.5, people((1.0, 0.0)), pos=(0.0, 0.0, -3.0))
     assert [p.r_danger for p in solver.problems] == [0.5 + 0.3 + 2.0 * 0.5]
-    assert d.setpoint == Setpoint((-1.0, 0.0, -3.0)) and m.target_spot == (-1.0, 0.0)
+    assert d.setpoint == Setpoint((-1.0, 0.0, -3.0), pad_relative=True) and m.target_spot == (-1.0, 0.0)
     assert m.events[-1].data["accuracy_m"] == 0.5
 
 
