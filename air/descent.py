@@ -42,7 +42,7 @@ the touchdown and the disarm.
   after PX4's critical-battery failsafe). Below the floor no pause is taken (the last half metre
   takes under a second).
 * Pad-relative: the ramp's and the pauses' setpoints ask to be held relative to the pad
-  (``Setpoint.pad_relative``): with a valid pad fix :class:`air.pad_frame.PadFrame` flies their
+  (``Setpoint.pad_relative``): with a recent pad fix :class:`air.pad_frame.PadFrame` flies their
   north/east by a velocity loop closed on the pad-relative position, which PX4's own hold swings
   about by half a metre and more.
 * No trim: the ramp's north/east setpoint is the target itself. PX4's hold swings about its

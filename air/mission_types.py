@@ -136,8 +136,9 @@ class Setpoint:
     position's D and the N/E velocity are not sent): PX4's land detector recognises a landing only
     under a commanded descent. The position's D is where a held setpoint (PX4 link loss) stops.
     ``pad_relative``: the position is to be held relative to the pad as closely as the pad fix allows
-    (the final descent and its pauses): :class:`air.pad_frame.PadFrame` flies it by a velocity loop
-    closed on the pad-relative position; without a valid fix it goes to PX4 as a position.
+    (the point above a landing spot, the final descent and its pauses): :class:`air.pad_frame.PadFrame`
+    flies it by a velocity loop closed on the pad-relative position; without a recent fix it goes
+    to PX4 as a position.
     """
 
     position: tuple[float, float, float] | None

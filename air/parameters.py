@@ -113,9 +113,10 @@ _AIR_SPECS = [
       "A fix whose innovation exceeds this many standard deviations is rejected (a jump beyond the drift); "
       "10 such fixes in a row that agree restart the estimate."),
     P("PDA_FIX_XY_P", "float", 3.0, 0.0, 6.0, "1/s",
-      "Gain of the pad-relative velocity loop that flies the final descent's north/east with a valid pad fix "
-      "(metres per second per metre off the spot, plus the fix's measured rate of PX4's drift); 0: PX4 holds the "
-      "corrected position itself (on PX4 SITL it swings 0.5-1 m about it in truth)."),
+      "Gain of the pad-relative velocity loop that flies the point above a landing spot and the final descent "
+      "(north/east, within 0.6 m of the point, at most 0.5 m/s) while the pad fix is recent: metres per second per "
+      "metre off the point; 0: PX4 holds the corrected position itself (on PX4 SITL it swings 0.5-1 m about it in "
+      "truth)."),
     P("PDA_SYSID", "int32", 1, 1, 255, "", "MAVLink system id of the vehicle (same as PX4's MAV_SYS_ID)."),
 ]
 
