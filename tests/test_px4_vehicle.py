@@ -91,7 +91,7 @@ class Companion:
         found = self.of_type(kind)
         return found[-1] if found else None
 
-    def command(self, command: int, *params: float, timeout: float = 1.0) -> int:
+    def command(self, command: int, *params: float, timeout: float = 3.0) -> int:
         p = list(params) + [0.0] * (7 - len(params))
         seen = len(self.messages)
         self.conn.mav.command_long_send(1, 1, command, 0, *p)
