@@ -14,9 +14,8 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
-
 from panodock.harness.sim.closed_loop import RunOptions
+from panodock.harness.sim.monte_carlo import error_stats
 from panodock.harness.sim.real_px4 import FlightPool, run_before_batch_work
 from panodock.harness.sim.scenario import BUILTIN_DIR
 
@@ -30,14 +29,6 @@ def variant_file(folder: Path, name: str, variant: str) -> str:
     path = folder / f"{name}__{variant}.json"
     path.write_text(json.dumps(body))
     return str(path)
-
-
-def summary(errors: list[float]) -> dict[str, float | int | None]:
-    if not errors:
-        return {"n": 0, "p50": None, "p95": None, "max": None}
-    a = np.asarray(errors)
-    return {"n": len(errors), "p50": round(float(np.percentile(a, 50)), 3),
-            "p95": round(float(np.percentile(a, 95)), 3), "max": round(float(a.max()), 3)}
 
 
 def main() -> None:
@@ -64,7 +55,7 @@ def main() -> None:
             flights[v].append(flight)
             print(v, json.dumps(flight), flush=True)
         pool.close()
-    report = {"variants": {v: {"flights": f, "touchdown_error_true_m": summary(
+    report = {"variants": {v: {"flights": f, "touchdown_error_true_m": error_stats(
         [x["error_m"] for x in f if x["error_m"] is not None])} for v, f in flights.items()},
         "elapsed_s": round(time.monotonic() - t0, 1)}
     for v in variants:
